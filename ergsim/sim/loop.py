@@ -1,0 +1,120 @@
+"""The multi-rate closed loop: PD+g and the plant at the control rate, the ERG at its rate.
+
+One control tick at t_k = k / f_control:
+    1. read the plant's state (q, q̇);
+    2. on ERG ticks (every f_control / f_erg control ticks) update q_v from q_r(t_k);
+       without an ERG, q_v = q_r(t_k);
+    3. τ = PD+g(q, q̇, q_v), eq. (9);
+    4. step the plant with τ (saturated there at τ_max).
+Observers see every control tick and every ERG tick; the loop itself keeps nothing but the
+current state, so long runs cost no memory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from ergsim import checks
+from ergsim.control.pd_gravity import PDGravity
+from ergsim.erg.governor import Governor, GovernorStep
+from ergsim.errors import ParameterError
+from ergsim.sim.plant import PyBulletPlant
+from ergsim.sim.reflexes import Reflex
+
+
+@dataclass
+class ControlTick:
+    """The state at the start of control tick k and what was applied during it."""
+
+    k: int
+    t: float
+    q: np.ndarray
+    dq: np.ndarray
+    q_r: np.ndarray
+    q_v: np.ndarray
+    tau_cmd: np.ndarray
+    tau_applied: np.ndarray
+    reflexes: list[Reflex] = field(default_factory=list)
+
+
+class Observer(Protocol):
+    def on_control(self, tick: ControlTick) -> None: ...
+    def on_erg(self, t: float, step: GovernorStep) -> None: ...
+
+
+class ClosedLoop:
+    """Runs the plant, the controller and (optionally) the governor together.
+
+    Args:
+        plant: the PyBullet plant (its ``dt`` is the control period).
+        controller: PD+g.
+        reference: q_r(t), rad.
+        governor: the ERG, or ``None`` to feed q_r straight to PD+g.
+        halt_on_reflex: stop at the first reflex, as the real robot does.
+    """
+
+    def __init__(
+        self,
+        plant: PyBulletPlant,
+        controller: PDGravity,
+        reference: Callable[[float], np.ndarray],
+        governor: Governor | None = None,
+        halt_on_reflex: bool = False,
+    ) -> None:
+        self.plant = plant
+        self.controller = controller
+        self.reference = reference
+        self.governor = governor
+        self.halt_on_reflex = halt_on_reflex
+        self.erg_every = 1
+        if governor is not None:
+            ratio = governor.period / plant.dt
+            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+                raise ParameterError(
+                    "rates",
+                    f"the control rate ({1 / plant.dt:g} Hz) must be a whole multiple of the ERG rate "
+                    f"({1 / governor.period:g} Hz)",
+                )
+            self.erg_every = round(ratio)
+        self.k = 0
+        self.halted_by: Reflex | None = None
+
+    def run(self, duration: float, observers: tuple[Observer, ...] = (), stop: Callable[[], bool] | None = None) -> str:
+        """Simulate ``duration`` seconds; return ``"completed"`` or ``"halted_by_reflex"``.
+
+        ``stop`` is polled every control tick; when it returns True the run ends early with
+        status ``"interrupted"``.
+        """
+        duration = checks.positive("duration", duration)
+        plant = self.plant
+        n_ticks = round(duration / plant.dt)
+        governor = self.governor
+        q_v = governor.q_v if governor is not None else None
+        for _ in range(n_ticks):
+            k = self.k
+            t = k * plant.dt
+            q, dq = plant.q, plant.dq
+            q_r = self.reference(t)
+            if governor is None:
+                q_v = q_r
+            elif k % self.erg_every == 0:
+                step = governor.update(q, dq, q_r)
+                q_v = step.q_v
+                for observer in observers:
+                    observer.on_erg(t, step)
+            tau_cmd = self.controller.torque(q, dq, q_v)
+            tau_applied, reflexes = plant.step(tau_cmd)
+            self.k += 1
+            tick = ControlTick(k, t, q, dq, q_r, q_v, tau_cmd, tau_applied, reflexes)
+            for observer in observers:
+                observer.on_control(tick)
+            if reflexes and self.halt_on_reflex:
+                self.halted_by = reflexes[0]
+                return "halted_by_reflex"
+            if stop is not None and stop():
+                return "interrupted"
+        return "completed"

@@ -1,0 +1,160 @@
+"""The plant: a headless PyBullet simulation of the Panda under torque control.
+
+PyBullet adds link damping and a velocity motor on every joint by default; both are switched
+off here so that the plant obeys eq. (1) with the same model as Pinocchio. The commanded
+torque is saturated at ±τ_max, as Franka's drives do, and Franka's reflexes are checked on
+the true state at every step (:class:`~ergsim.sim.reflexes.ReflexMonitor`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+import pybullet
+
+from ergsim import checks
+from ergsim.robot.description import JOINT_NAMES, PandaDescription
+from ergsim.robot.limits import PandaLimits
+from ergsim.sim.reflexes import Reflex, ReflexMonitor
+
+STANDARD_GRAVITY = 9.81
+
+
+class PyBulletPlant:
+    """The Panda in PyBullet (DIRECT mode), stepped at ``dt`` seconds with torque control.
+
+    Args:
+        description: which Panda (hand, payload); the same URDF the ERG's model loads.
+        limits: τ_max for saturation and the limits of Franka's reflexes.
+        dt: time step, s (1 ms for Franka's 1 kHz control).
+        q0, dq0: initial joint positions (rad) and velocities (rad/s).
+    """
+
+    def __init__(
+        self,
+        description: PandaDescription | None = None,
+        limits: PandaLimits | None = None,
+        dt: float = 1e-3,
+        q0: np.ndarray | None = None,
+        dq0: np.ndarray | None = None,
+    ) -> None:
+        self.description = description if description is not None else PandaDescription()
+        self.limits = limits if limits is not None else PandaLimits()
+        self.dt = checks.positive("dt", dt)
+        self.client = pybullet.connect(pybullet.DIRECT)
+        try:
+            self._setup()
+        except BaseException:
+            self.close()
+            raise
+        self.t = 0.0
+        self.monitor = ReflexMonitor(self.limits)
+        self.reset(np.zeros(7) if q0 is None else q0, dq0)
+
+    def _setup(self) -> None:
+        c = self.client
+        pybullet.setGravity(0.0, 0.0, -STANDARD_GRAVITY, physicsClientId=c)
+        pybullet.setTimeStep(self.dt, physicsClientId=c)
+        self.body = pybullet.loadURDF(
+            str(self.description.urdf_path()),
+            useFixedBase=True,
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=c,
+        )
+        names = {}
+        for index in range(pybullet.getNumJoints(self.body, physicsClientId=c)):
+            info = pybullet.getJointInfo(self.body, index, physicsClientId=c)
+            names[info[1].decode()] = index
+            link_name = info[12].decode()
+            names.setdefault("link:" + link_name, index)
+        self.joint_indices = [names[name] for name in JOINT_NAMES]
+        self.ee_link = names["link:" + self.description.ee_frame]
+        self.link_indices = {name[5:]: index for name, index in names.items() if name.startswith("link:")}
+        for link in [-1, *range(pybullet.getNumJoints(self.body, physicsClientId=c))]:
+            pybullet.changeDynamics(
+                self.body, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0, physicsClientId=c
+            )
+        # Velocity motors are on by default with a finite force: switch them off.
+        pybullet.setJointMotorControlArray(
+            self.body, self.joint_indices, pybullet.VELOCITY_CONTROL, forces=[0.0] * 7, physicsClientId=c
+        )
+
+    # -- state ---------------------------------------------------------------------------
+    def reset(self, q: np.ndarray, dq: np.ndarray | None = None, t: float = 0.0) -> None:
+        """Put the robot at ``q`` (rad) with velocity ``dq`` (rad/s, default 0) at time ``t``."""
+        q = checks.vector("q0", q, 7)
+        dq = np.zeros(7) if dq is None else checks.vector("dq0", dq, 7)
+        for index, qi, dqi in zip(self.joint_indices, q, dq, strict=True):
+            pybullet.resetJointState(self.body, index, float(qi), float(dqi), physicsClientId=self.client)
+        self.t = float(t)
+        self._read_state()
+
+    def _read_state(self) -> None:
+        states = pybullet.getJointStates(self.body, self.joint_indices, physicsClientId=self.client)
+        self.q = np.array([s[0] for s in states])
+        self.dq = np.array([s[1] for s in states])
+
+    def ee_twist(self) -> np.ndarray:
+        """The true end-effector twist [ṗ_e, ω_e] in the base frame, m/s and rad/s."""
+        state = pybullet.getLinkState(
+            self.body, self.ee_link, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=self.client
+        )
+        return np.array((*state[6], *state[7]))
+
+    def link_frame_positions(self) -> dict[str, np.ndarray]:
+        """World positions of every link frame origin, m (ground truth for tests and logs)."""
+        positions = {}
+        for name, index in self.link_indices.items():
+            state = pybullet.getLinkState(self.body, index, computeForwardKinematics=1, physicsClientId=self.client)
+            positions[name] = np.array(state[4])
+        return positions
+
+    # -- dynamics ------------------------------------------------------------------------
+    def step(self, tau_cmd: np.ndarray) -> tuple[np.ndarray, list[Reflex]]:
+        """Apply ``tau_cmd`` (Nm), saturated at ±τ_max, for one time step.
+
+        Reflexes are checked on the state and command at the start of the step. Returns the
+        applied torque and the reflexes that started at this step.
+        """
+        tau_cmd = np.asarray(tau_cmd, dtype=float)
+        reflexes = self.monitor.check(self.t, self.q, self.dq, tau_cmd, self.ee_twist())
+        tau = np.clip(tau_cmd, -self.limits.tau_max, self.limits.tau_max)
+        if not np.all(np.isfinite(tau)):
+            raise FloatingPointError(f"non-finite torque command at t={self.t:.3f} s: {tau_cmd}")
+        pybullet.setJointMotorControlArray(
+            self.body, self.joint_indices, pybullet.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=self.client
+        )
+        pybullet.stepSimulation(physicsClientId=self.client)
+        self.t += self.dt
+        self._read_state()
+        return tau, reflexes
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """PyBullet's M(q), kg m² (for cross-checks against the ERG's model)."""
+        return np.array(pybullet.calculateMassMatrix(self.body, [float(x) for x in q], physicsClientId=self.client))
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """PyBullet's g(q), Nm (inverse dynamics at rest)."""
+        zeros = [0.0] * 7
+        return np.array(
+            pybullet.calculateInverseDynamics(
+                self.body, [float(x) for x in q], zeros, zeros, physicsClientId=self.client
+            )
+        )
+
+    def close(self) -> None:
+        """Disconnect from PyBullet (idempotent)."""
+        if getattr(self, "client", None) is not None:
+            with contextlib.suppress(pybullet.error):
+                pybullet.disconnect(physicsClientId=self.client)
+            self.client = None
+
+    def __enter__(self) -> PyBulletPlant:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        self.close()

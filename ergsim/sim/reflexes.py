@@ -1,0 +1,107 @@
+"""Franka's safety reflexes, as the robot's own controller would raise them.
+
+The real Panda stops ("reflex") when the commanded torque, a joint speed, the end-effector
+speed or a joint position goes beyond its limit. :class:`ReflexMonitor` checks the plant's
+true state at every control tick, records each onset as a :class:`Reflex` and keeps the
+largest violation of each kind (the ``max_violation`` of summary.json).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ergsim.robot.limits import PandaLimits
+
+KINDS = ("torque", "joint_position", "joint_velocity", "ee_linear_velocity", "ee_angular_velocity")
+UNITS = {
+    "torque": "Nm",
+    "joint_position": "rad",
+    "joint_velocity": "rad/s",
+    "ee_linear_velocity": "m/s",
+    "ee_angular_velocity": "rad/s",
+}
+
+
+@dataclass(frozen=True)
+class Reflex:
+    """One limit crossed: ``value`` went beyond ``limit`` (units of :data:`UNITS`) at time ``t``.
+
+    ``joint`` is the 1-based joint number, or ``None`` for end-effector limits.
+    """
+
+    kind: str
+    t: float
+    value: float
+    limit: float
+    joint: int | None = None
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def __str__(self) -> str:
+        where = f" joint {self.joint}" if self.joint is not None else ""
+        return f"{self.kind}{where}: {self.value:.4g} beyond {self.limit:.4g} {UNITS[self.kind]} at t={self.t:.3f} s"
+
+
+class ReflexMonitor:
+    """Watches the limits of a :class:`PandaLimits` on the true state.
+
+    Attributes:
+        reflexes: every onset, in time order (a limit that stays crossed is reported once,
+            and again only after it has been respected in between).
+        max_violation: per kind, the largest amount by which the limit was exceeded (≥ 0).
+    """
+
+    def __init__(self, limits: PandaLimits) -> None:
+        self.limits = limits
+        self.reflexes: list[Reflex] = []
+        self.max_violation = dict.fromkeys(KINDS, 0.0)
+        self._active = dict.fromkeys(KINDS, False)
+
+    def check(self, t: float, q: np.ndarray, dq: np.ndarray, tau_cmd: np.ndarray, ee_twist: np.ndarray) -> list[Reflex]:
+        """Check one control tick; return the reflexes that start at this tick."""
+        lim = self.limits
+        excess_by_kind = {
+            "torque": (np.abs(tau_cmd) - lim.tau_max, np.abs(tau_cmd), lim.tau_max),
+            "joint_position": (
+                np.maximum(lim.q_min - q, q - lim.q_max),
+                q,
+                np.where(q < lim.q_min, lim.q_min, lim.q_max),
+            ),
+            "joint_velocity": (np.abs(dq) - lim.dq_max, np.abs(dq), lim.dq_max),
+        }
+        linear = float(np.linalg.norm(ee_twist[:3]))
+        angular = float(np.linalg.norm(ee_twist[3:]))
+        started: list[Reflex] = []
+        for kind, (excess, value, limit) in excess_by_kind.items():
+            worst = int(np.argmax(excess))
+            self._update(kind, t, float(excess[worst]), float(value[worst]), float(limit[worst]), worst + 1, started)
+        self._update(
+            "ee_linear_velocity", t, linear - lim.ee_linear_speed_max, linear, lim.ee_linear_speed_max, None, started
+        )
+        self._update(
+            "ee_angular_velocity",
+            t,
+            angular - lim.ee_angular_speed_max,
+            angular,
+            lim.ee_angular_speed_max,
+            None,
+            started,
+        )
+        return started
+
+    def _update(
+        self, kind: str, t: float, excess: float, value: float, limit: float, joint: int | None, started: list[Reflex]
+    ) -> None:
+        if excess > 0.0:
+            if excess > self.max_violation[kind]:
+                self.max_violation[kind] = excess
+            if not self._active[kind]:
+                reflex = Reflex(kind, t, value, limit, joint)
+                self.reflexes.append(reflex)
+                started.append(reflex)
+            self._active[kind] = True
+        else:
+            self._active[kind] = False
