@@ -1,0 +1,123 @@
+"""The one interface every constraint of the paper implements."""
+
+from __future__ import annotations
+
+import abc
+
+import numpy as np
+
+from ergsim import checks
+from ergsim.erg.prediction import Prediction
+from ergsim.errors import ParameterError
+from ergsim.robot.model import Configuration
+
+
+class Constraint(abc.ABC):
+    """A constraint of Sec. III-B: a repulsion term of the navigation field and a dynamic
+    safety margin term.
+
+    Attributes:
+        name: unique label, used in logs (``delta_terms``) and summaries.
+        kappa: the positive scaling factor κ of its DSM term in eq. (33).
+        dsm: whether its margin takes part in the DSM (a scenario switch; the repulsion is
+            kept either way).
+    """
+
+    kind: str = "constraint"
+
+    def __init__(self, name: str, kappa: float, dsm: bool = True) -> None:
+        self.name = name
+        self.kappa = checks.positive(f"{name}.kappa", kappa)
+        self.dsm = bool(dsm)
+
+    def repulsion(self, config: Configuration) -> np.ndarray | None:
+        """Its term of ρ_rep (eq. 15) at the applied reference ``config``; ``None`` if it has none."""
+        return None
+
+    @abc.abstractmethod
+    def margin(self, prediction: Prediction) -> float:
+        """Its DSM term before scaling: the least distance of the predicted trajectory to the
+        constraint boundary over the horizon (negative when the prediction crosses it)."""
+
+    @abc.abstractmethod
+    def steady_state_margin(self, config: Configuration) -> float:
+        """Distance of the equilibrium q = q_v, q̇ = 0 to the boundary shrunk by the static
+        safety margin δ; ≥ 0 when ``config`` is steady-state admissible."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, kappa={self.kappa})"
+
+
+class ObstacleConstraint(Constraint):
+    """A wall, sphere or cylinder: the robot's segments must keep a signed clearance ≥ 0.
+
+    Subclasses give :meth:`clearances` (per robot point or segment, for any batch of point
+    chains) and the repulsion of their equations; the margin (38)-(40) and the steady-state
+    test follow from the clearances.
+
+    Attributes:
+        delta: static safety margin δ, m (δ > 0).
+        zeta: influence margin ζ > δ, m: repulsion acts within ζ of the obstacle.
+        eta: smoothing parameter η of the repulsion direction (paper: 10⁻³).
+    """
+
+    kind = "obstacle"
+
+    def __init__(self, name: str, kappa: float, delta: float, zeta: float, eta: float = 1e-3, dsm: bool = True) -> None:
+        super().__init__(name, kappa, dsm)
+        self.delta = checks.nonnegative(f"{name}.delta", delta)
+        self.zeta = checks.positive(f"{name}.zeta", zeta)
+        self.eta = checks.positive(f"{name}.eta", eta)
+        if self.zeta <= self.delta:
+            raise ParameterError(f"{name}.zeta", f"must exceed delta ({self.delta} m), got {self.zeta} m")
+
+    @abc.abstractmethod
+    def clearances(self, points: np.ndarray) -> np.ndarray:
+        """Signed clearances (m, negative inside) of chains of points (..., n+1, 3):
+        one per point (walls) or per segment (spheres, cylinders), shape (..., m)."""
+
+    def clearance(self, points: np.ndarray) -> np.ndarray:
+        """The least clearance of each chain, shape (...), m."""
+        return self.clearances(points).min(axis=-1)
+
+    def margin(self, prediction: Prediction) -> float:
+        return float(self.clearance(prediction.points).min())
+
+    def steady_state_margin(self, config: Configuration) -> float:
+        return float(self.clearance(config.points)) - self.delta
+
+    def _amplitude(self, clearance: np.ndarray) -> np.ndarray:
+        """max((ζ − clearance) / (ζ − δ), 0) of eqs. (21), (25), (29)."""
+        return np.maximum((self.zeta - clearance) / (self.zeta - self.delta), 0.0)
+
+    def repulsion(self, config: Configuration) -> np.ndarray:
+        return self.repulsion_terms(config).sum(axis=0)
+
+    @abc.abstractmethod
+    def repulsion_terms(self, config: Configuration) -> np.ndarray:
+        """The repulsion of each point (walls) or link (spheres, cylinders), aligned with
+        :meth:`clearances`, shape (m, n); rows of inactive terms are zero."""
+
+    def _link_repulsion_terms(
+        self, config: Configuration, lam: np.ndarray, directions: np.ndarray, clearances: np.ndarray
+    ) -> np.ndarray:
+        """amplitude_i · J_p† v_i / max(‖J_p† v_i‖, η) for each link i, eqs. (24)-(25), (28)-(29).
+
+        J_p is the translational Jacobian of the link's closest point p_i + λ_i (p_{i+1} − p_i).
+        Footnotes 2-3 build it from the joint Jacobians; for a point at fixed λ on the link,
+        J_p = (1 − λ) J_i + λ J_{i+1} holds exactly, and its pseudo-inverse is used. (The
+        footnotes' printed form interpolates the pseudo-inverses instead, which is not a
+        right inverse of J_p and, in about 0.2 % of random cases, lowers the clearance it
+        should raise; J_p J_p† is a projector, so this form never does.)
+        """
+        lam = lam[:, None, None]
+        jacobians = config.jacobians
+        interpolated = (1.0 - lam) * jacobians[:-1] + lam * jacobians[1:]
+        pinvs = np.linalg.pinv(interpolated, rcond=1e-9)
+        return self._amplitude(clearances)[:, None] * self._unit_joint_direction(pinvs, directions)
+
+    def _unit_joint_direction(self, pinvs: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """J† v / max(‖J† v‖, η) of eqs. (20), (24), (28), for stacks (m, n, 3) and (m, 3)."""
+        joint = np.einsum("mij,mj->mi", pinvs, directions)
+        norms = np.linalg.norm(joint, axis=1)
+        return joint / np.maximum(norms, self.eta)[:, None]
