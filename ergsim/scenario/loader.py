@@ -1,0 +1,375 @@
+"""Reading scenario files: YAML (safe loader only) with line numbers, includes, overrides.
+
+A file is composed into YAML nodes with ``yaml.SafeLoader`` and walked, so that every key path
+gets the (file, line) where it was set and duplicate keys (which PyYAML would silently keep
+the last of) are reported. ``include:`` files are deep-merged underneath the including file,
+``--set`` overrides are applied on top, then :func:`ergsim.scenario.schema.build_scenario`
+fills the defaults and validates.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ergsim.scenario.errors import OVERRIDE_FILE, KeyPath, Locations, Problem, Report, ScenarioError, format_key
+from ergsim.scenario.fields import plural, show
+from ergsim.scenario.schema import Scenario, build_scenario
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_MAP_TAG = "tag:yaml.org,2002:map"
+_SEQ_TAG = "tag:yaml.org,2002:seq"
+# YAML 1.2 floats that PyYAML (YAML 1.1) reads as strings: 1e-3, 1.5e3 (no dot, or no exponent sign).
+_FLOAT = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)[eE][-+]?[0-9]+")
+
+
+class _Failed(Exception):
+    """The text could not be parsed (the problem is already reported)."""
+
+
+class _Problems:
+    """Problems of reading: ``hard`` ones (unreadable, not YAML, bad tags, includes) stop before
+    validation, ``soft`` ones (duplicate keys: the last value is kept) do not."""
+
+    def __init__(self) -> None:
+        self.hard: list[Problem] = []
+        self.soft: list[Problem] = []
+
+
+def load_scenario(path: str | Path, overrides: Sequence[str] = ()) -> Scenario:
+    """Read, merge, override and validate the scenario file at ``path``.
+
+    Args:
+        path: the scenario YAML file.
+        overrides: ``"key.path=value"`` strings (``--set``), applied in order after the includes;
+            values are YAML (``0.02``, ``false``, ``[0, 0.1, 0, -2, 0, 1.5, 0.7]``, ``literal``).
+
+    Returns:
+        The validated :class:`Scenario` (warnings in ``Scenario.warnings``).
+
+    Raises:
+        ScenarioError: with every problem found (file, line, key path and reason).
+    """
+    display = str(path)
+    try:
+        source_text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError([Problem(display, None, "", f"cannot read the scenario file: {_reason(exc)}")]) from exc
+    problems = _Problems()
+    tree = _read_tree(problems, display, Path(path), source_text, chain=())
+    if problems.hard or tree is None:
+        raise ScenarioError(problems.hard + problems.soft)
+    document, locations = tree
+    report = Report(locations)
+    report.problems.extend(problems.soft)  # duplicate keys: keep looking for more
+    for text in overrides:
+        try:
+            key_path, value = parse_override(text)
+        except ScenarioError as exc:
+            report.problems.extend(exc.problems)
+            continue
+        _apply_override(report, document, locations, key_path, value)
+    return build_scenario(document, locations, Path(path), source_text, report)
+
+
+def parse_override(text: str) -> tuple[tuple[str | int, ...], object]:
+    """``"erg.eta=0.02"`` -> ``(("erg", "eta"), 0.02)``; ``"obstacles.walls[0].d=0.5"`` or
+    ``"obstacles.walls.0.d=0.5"`` -> ``(("obstacles", "walls", 0, "d"), 0.5)``.
+
+    The value is YAML (safe loader), so ``false``, ``[1, 2]``, ``{a: 1}`` and ``literal`` work;
+    an empty value is null. Raises ScenarioError (file ``"--set"``) if malformed.
+    """
+    key, equals, value_text = text.partition("=")
+    key = key.strip()
+    if not equals or not key:
+        raise ScenarioError([Problem(OVERRIDE_FILE, None, key, f"expected KEY.PATH=VALUE, got {text!r}")])
+    path = _parse_key_path(key)
+    problems = _Problems()
+    try:
+        value = _parse_yaml(value_text, OVERRIDE_FILE, {}, problems, base=path)
+    except _Failed:
+        value = None
+    if problems.hard or problems.soft:
+        found = problems.hard + problems.soft
+        raise ScenarioError([Problem(OVERRIDE_FILE, None, key, problem.message) for problem in found])
+    return path, value
+
+
+def _parse_key_path(key: str) -> tuple[str | int, ...]:
+    """``"obstacles.walls[0].d"`` -> ``("obstacles", "walls", 0, "d")``."""
+    path: list[str | int] = []
+    for segment in key.split("."):
+        match = re.fullmatch(r"([^\[\]]*)((?:\[[0-9]+\])*)", segment.strip())
+        name = match.group(1) if match else ""
+        if not match or (not name and not match.group(2)) or (not name and not path):
+            message = f"malformed key path: bad part {segment!r} (write a.b[0].c or a.b.0.c)"
+            raise ScenarioError([Problem(OVERRIDE_FILE, None, key, message)])
+        if name:
+            path.append(int(name) if name.isdigit() else name)
+        path.extend(int(index) for index in re.findall(r"\[([0-9]+)\]", match.group(2)))
+    return tuple(path)
+
+
+def _apply_override(report: Report, document: dict, locations: Locations, path: KeyPath, value: object) -> None:
+    """Set ``path`` in ``document`` to ``value``, creating missing mappings; locations become "--set"."""
+    key = format_key(path)
+
+    def fail(message: str) -> None:
+        report.add(Problem(OVERRIDE_FILE, None, key, message))
+
+    if path[0] == "include":
+        fail("includes are read before the overrides: change the file instead")
+        return
+    container: Any = document
+    done: list[str | int] = []
+    for depth, part in enumerate(path):
+        if isinstance(container, list):
+            if not isinstance(part, int):
+                fail(f"{format_key(done)} is a list: index it, e.g. {format_key([*done, 0])}")
+                return
+            if part >= len(container):
+                fail(f"index {part} is out of range: {format_key(done)} has {plural(len(container), 'item')}")
+                return
+        elif isinstance(container, dict):
+            part = str(part)
+        else:
+            fail(f"{format_key(done)} is {show(container)}, not a mapping or a list")
+            return
+        done.append(part)
+        if depth == len(path) - 1:
+            _replace(locations, tuple(done), value)
+            container[part] = value
+        else:
+            if isinstance(container, dict) and container.get(part) is None:
+                container[part] = {}
+                locations[tuple(done)] = (OVERRIDE_FILE, None)
+            container = container[part]
+
+
+def _replace(locations: Locations, path: KeyPath, value: object) -> None:
+    """Drop the locations under ``path`` and mark ``path`` and everything in ``value`` as "--set"."""
+    for old in [p for p in locations if p[: len(path)] == path]:
+        del locations[old]
+    stack = [(path, value)]
+    while stack:
+        here, item = stack.pop()
+        locations[here] = (OVERRIDE_FILE, None)
+        if isinstance(item, dict):
+            stack.extend(((*here, k), v) for k, v in item.items())
+        elif isinstance(item, list):
+            stack.extend(((*here, i), v) for i, v in enumerate(item))
+
+
+# --------------------------------------------------------------------------------------------
+# Files and includes
+# --------------------------------------------------------------------------------------------
+
+
+def _read_tree(
+    problems: _Problems, display: str, path: Path, text: str, chain: tuple[tuple[Path, str], ...]
+) -> tuple[dict, Locations] | None:
+    """Parse one file and its includes: (merged data, locations), or None if it could not be read.
+
+    ``display``: how messages name the file; ``chain``: the files including this one (resolved
+    path, display name), to detect cycles.
+    """
+    locations: Locations = {}
+    try:
+        data = _parse_yaml(text, display, locations, problems)
+    except _Failed:
+        return None
+    if not isinstance(data, dict):
+        got = "an empty document" if data is None else show(data)
+        message = f"a scenario file must be a mapping of keys to values, got {got}"
+        problems.hard.append(Problem(display, None, "", message))
+        return None
+    chain = (*chain, (path.resolve(), display))
+    merged: dict[str, Any] = {}
+    merged_locations: Locations = {(): (display, None)}
+    if "include" in data:
+        for name, key in _include_names(problems, locations, data.pop("include")):
+            line = locations.get(key, (display, None))[1]
+            included = _read_include(problems, display, path, line, key, name, chain)
+            if included is not None:
+                _merge(merged, merged_locations, *included)
+        for old in [p for p in locations if p[:1] == ("include",)]:
+            del locations[old]
+    _merge(merged, merged_locations, data, locations)
+    return merged, merged_locations
+
+
+def _include_names(problems: _Problems, locations: Locations, raw: object) -> list[tuple[str, KeyPath]]:
+    """The file names of an ``include:`` value (a string or a list of strings) with their key paths."""
+    report = Report(locations)
+    names = []
+    if isinstance(raw, str):
+        names.append((raw, ("include",)))
+    elif isinstance(raw, list):
+        for i, item in enumerate(raw):
+            if isinstance(item, str):
+                names.append((item, ("include", i)))
+            else:
+                report.error(("include", i), f"expected a file name, got {show(item)}")
+    else:
+        report.error(("include",), f"expected a file name or a list of file names, got {show(raw)}")
+    problems.hard.extend(report.problems)
+    return names
+
+
+def _read_include(
+    problems: _Problems,
+    parent_display: str,
+    parent: Path,
+    line: int | None,
+    key: KeyPath,
+    name: str,
+    chain: tuple[tuple[Path, str], ...],
+) -> tuple[dict, Locations] | None:
+    """Read an included file (its path relative to the including file) with its own includes."""
+    target = parent.parent / name
+    display = name if os.path.isabs(name) else os.path.normpath(os.path.join(os.path.dirname(parent_display), name))
+    where = (parent_display, line, format_key(key))
+    if any(target.resolve() == seen for seen, _ in chain):
+        cycle = " -> ".join([*(shown for _, shown in chain), display])
+        problems.hard.append(Problem(*where, f"include cycle: {cycle}"))
+        return None
+    try:
+        text = target.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        message = f"cannot read the included file {name!r} ({os.path.abspath(target)}): {_reason(exc)}"
+        problems.hard.append(Problem(*where, message))
+        return None
+    return _read_tree(problems, display, target, text, chain)
+
+
+def _merge(base: dict, base_locations: Locations, over: dict, over_locations: Locations, path: KeyPath = ()) -> None:
+    """Deep-merge ``over`` into ``base`` in place: mappings merge, lists and scalars replace.
+
+    The locations follow the values: a replaced subtree cites the file that replaced it.
+    """
+    for key, value in over.items():
+        here = (*path, key)
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            _merge(base[key], base_locations, value, over_locations, here)
+        else:
+            for old in [p for p in base_locations if p[: len(here)] == here]:
+                del base_locations[old]
+            base[key] = value
+            base_locations.update({p: loc for p, loc in over_locations.items() if p[: len(here)] == here})
+        if here in over_locations:
+            base_locations[here] = over_locations[here]
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return str(exc)
+
+
+# --------------------------------------------------------------------------------------------
+# YAML with line numbers
+# --------------------------------------------------------------------------------------------
+
+
+def _parse_yaml(text: str, file: str, locations: Locations, problems: _Problems, base: KeyPath = ()) -> Any:
+    """Parse one YAML document with the safe loader into plain data.
+
+    Every key path (under ``base``) gets its (file, line) in ``locations``; duplicate keys
+    go to ``problems.soft`` (validation goes on), values that cannot be constructed to
+    ``problems.hard``. Raises _Failed on a syntax error (reported with its line).
+    """
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        return _Walker(loader, file, locations, problems).build(node, base)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = None if mark is None else mark.line + 1
+        what = f"{exc.problem} ({exc.context})" if exc.context else str(exc.problem)
+        problems.hard.append(Problem(file, line, "", f"YAML syntax error: {what}"))
+        raise _Failed from exc
+    except yaml.YAMLError as exc:
+        problems.hard.append(Problem(file, None, "", f"not valid YAML: {exc}"))
+        raise _Failed from exc
+    finally:
+        loader.dispose()
+
+
+class _Walker:
+    """Turns composed YAML nodes into plain data, recording where each key was set."""
+
+    def __init__(self, loader: yaml.SafeLoader, file: str, locations: Locations, problems: _Problems) -> None:
+        self.loader = loader
+        self.file = file
+        self.locations = locations
+        self.problems = problems
+        self.active: set[int] = set()
+
+    def build(self, node: yaml.Node, path: KeyPath) -> Any:
+        if id(node) in self.active:
+            self.problems.hard.append(Problem(self.file, _line(node), format_key(path), "recursive alias"))
+            return None
+        if not isinstance(node, yaml.ScalarNode) and node.tag not in (_MAP_TAG, _SEQ_TAG):
+            message = f"unsupported YAML tag {node.tag!r} (plain mappings, lists and scalars only)"
+            self.problems.hard.append(Problem(self.file, _line(node), format_key(path), message))
+            return None
+        self.active.add(id(node))
+        try:
+            if isinstance(node, yaml.MappingNode):
+                return self.mapping(node, path)
+            if isinstance(node, yaml.SequenceNode):
+                items = []
+                for i, item in enumerate(node.value):
+                    self.locations[(*path, i)] = (self.file, _line(item))
+                    items.append(self.build(item, (*path, i)))
+                return items
+            return self.scalar(node, path)
+        finally:
+            self.active.discard(id(node))
+
+    def mapping(self, node: yaml.MappingNode, path: KeyPath) -> dict[str, Any]:
+        first: dict[str, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == _MERGE_TAG or not isinstance(key_node, yaml.ScalarNode):
+                continue
+            key = key_node.value
+            if key in first:
+                message = f"duplicate key {key!r} (first on line {first[key]}); YAML would keep only the last value"
+                self.problems.soft.append(Problem(self.file, _line(key_node), format_key((*path, key)), message))
+            else:
+                first[key] = _line(key_node)
+        self.loader.flatten_mapping(node)  # `<<: *anchor` merge keys; the mapping's own keys come last and win
+        result: dict[str, Any] = {}
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                self.problems.hard.append(
+                    Problem(self.file, _line(key_node), format_key(path), "keys must be plain strings")
+                )
+                continue
+            key = key_node.value  # the key as written: `on`, `1` stay strings
+            here = (*path, key)
+            self.locations[here] = (self.file, _line(key_node))
+            result[key] = self.build(value_node, here)
+        return result
+
+    def scalar(self, node: yaml.ScalarNode, path: KeyPath) -> Any:
+        try:
+            value = self.loader.construct_object(node, deep=True)
+        except yaml.YAMLError as exc:
+            reason = getattr(exc, "problem", None) or str(exc)
+            self.problems.hard.append(Problem(self.file, _line(node), format_key(path), f"bad value: {reason}"))
+            return None
+        if isinstance(value, str) and node.style is None and _FLOAT.fullmatch(value):
+            return float(value)
+        return value
+
+
+def _line(node: yaml.Node) -> int:
+    return node.start_mark.line + 1
