@@ -1,0 +1,38 @@
+"""Fixtures of the log tests: RunLogs in tmp_path, and Foxglove's Log schema."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from ergsim.log import RunLog
+from tests.log.helpers import FOXGLOVE_SCHEMAS, RESOLVED_YAML, SOURCE_YAML, VERSIONS
+
+
+@pytest.fixture
+def foxglove_log_schema() -> dict:
+    """Foxglove's own Log.json, or a skip when ../shared/foxglove-schemas is absent."""
+    path = FOXGLOVE_SCHEMAS / "Log.json"
+    if not path.is_file():
+        pytest.skip(f"Foxglove's schemas are not available: {path} does not exist (a clone without ../shared)")
+    return json.loads(path.read_text())
+
+
+@pytest.fixture
+def source_file(tmp_path: Path) -> Path:
+    path = tmp_path / "scenarios" / "sample.yaml"
+    path.parent.mkdir()
+    path.write_bytes(SOURCE_YAML)
+    return path
+
+
+@pytest.fixture
+def new_log(tmp_path: Path, source_file: Path):
+    """A factory of RunLogs under tmp_path/out/."""
+
+    def make(name: str = "sample.mcap") -> RunLog:
+        return RunLog(tmp_path / "out" / name, "sample", RESOLVED_YAML, source_file, VERSIONS)
+
+    return make
