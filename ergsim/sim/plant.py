@@ -11,9 +11,9 @@ from __future__ import annotations
 import contextlib
 
 import numpy as np
-import pybullet
 
 from ergsim import checks
+from ergsim._pybullet import pybullet
 from ergsim.robot.description import JOINT_NAMES, PandaDescription
 from ergsim.robot.limits import PandaLimits
 from ergsim.sim.reflexes import Reflex, ReflexMonitor
