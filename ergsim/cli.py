@@ -1,13 +1,316 @@
-"""The ``ergsim`` command line."""
+"""The ``ergsim`` command line.
+
+Exit codes: 0 ok; 1 an expectation or check failed, or a run failed; 2 bad input (the
+message names the file, the key path and what is wrong; nothing is written); 130 interrupted.
+"""
 
 from __future__ import annotations
+
+import multiprocessing
+import sys
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
 
 import click
 
 from ergsim import __version__
+from ergsim.errors import ErgsimError
+from ergsim.expectations import describe, shown_bound, shown_value
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+DEFAULT_OUTPUT = Path("outputs")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def _fail(message: str, code: int = EXIT_BAD_INPUT) -> None:
+    click.echo(f"error: {message}", err=True)
+    sys.exit(code)
+
+
+def _load(paths: Sequence[Path], overrides: Sequence[str] = (), quiet: bool = False) -> list:
+    """Load every scenario, print its warnings; on any error print all problems and exit 2."""
+    from ergsim.scenario import ScenarioError, load_scenario
+
+    scenarios, failed = [], False
+    for path in paths:
+        try:
+            scenario = load_scenario(path, overrides)
+        except ScenarioError as error:
+            for problem in error.problems:
+                click.echo(f"error: {problem}", err=True)
+            for warning in getattr(error, "warnings", ()):
+                click.echo(f"warning: {warning}", err=True)
+            failed = True
+            continue
+        if not quiet:
+            for warning in scenario.warnings:
+                click.echo(f"warning: {warning}", err=True)
+        scenarios.append(scenario)
+    if failed:
+        sys.exit(EXIT_BAD_INPUT)
+    return scenarios
+
+
+class _Progress:
+    """A progress bar over simulated time on an interactive stderr; nothing otherwise."""
+
+    def __init__(self, scenario, enabled: bool) -> None:
+        self.bar = None
+        if enabled and sys.stderr.isatty():
+            self.total_ms = round(scenario.duration * 1000)
+            self.bar = click.progressbar(
+                length=self.total_ms, label=scenario.name, file=sys.stderr, show_eta=True, width=30
+            )
+            self.bar.__enter__()
+            self.done_ms = 0
+
+    def __call__(self, t: float) -> None:
+        if self.bar is not None:
+            now = min(round(t * 1000), self.total_ms)
+            self.bar.update(now - self.done_ms)
+            self.done_ms = now
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(None, None, None)
+
+
+def _report(result, quiet: bool, show_checks: bool) -> None:
+    summary = result.summary
+    if quiet and not show_checks:
+        return
+    rtf = summary.get("realtime_factor")
+    speed = f", {rtf:.2f}x real time" if rtf else ""
+    click.echo(f"{result.scenario}: {summary['status']} ({summary['sim_time_s']:.3f} s simulated{speed})")
+    if not quiet:
+        violated = {k: v for k, v in summary["max_violation"].items() if v > 0}
+        click.echo(f"  max violation: {_format_numbers(violated) if violated else 'none'}")
+        if summary["min_clearance"]:
+            click.echo(f"  min clearance (m): {_format_numbers(summary['min_clearance'])}")
+            click.echo(f"  min mesh clearance (m): {_format_numbers(summary['min_mesh_clearance'])}")
+        if summary.get("min_dsm") is not None:
+            click.echo(f"  min DSM: {summary['min_dsm']:.4g}, Δ = 0 for {100 * summary['dsm_zero_fraction']:.1f} %")
+        final = summary["final_error"]
+        click.echo(f"  final |q_r - q_v| = {final['qr_qv']:.4g} rad, |q_r - q| = {final['qr_q']:.4g} rad")
+        if summary["reflexes"]:
+            kinds = sorted({r["kind"] for r in summary["reflexes"]})
+            click.echo(f"  reflexes: {len(summary['reflexes'])} ({', '.join(kinds)})")
+        if "error" in summary:
+            click.echo(f"  error: {summary['error']}")
+        click.echo(f"  log: {result.log}")
+        click.echo(f"  summary: {result.summary_path}")
+    if show_checks:
+        for row in summary["expectations"]:
+            click.echo(f"  check {describe(row)}")
+
+
+def _format_numbers(values: dict) -> str:
+    return ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in values.items())
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="ergsim")
 def main() -> None:
-    """ergsim: simulate the trajectory-based Explicit Reference Governor on the Panda."""
+    """ergsim: simulate the trajectory-based Explicit Reference Governor on a Franka Panda.
+
+    \b
+    Examples:
+      ergsim run scenarios/exp3_wall_with_dsm.yaml
+      ergsim replay scenarios -j 2
+    """
+
+
+@main.command()
+@click.argument("scenarios", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False))
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path, file_okay=False),
+    default=DEFAULT_OUTPUT,
+    show_default=True,
+    help="Output root; each run writes into OUTPUT/<scenario name>/.",
+)
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario key (repeatable).")
+@click.option("--check", is_flag=True, help="Check the scenario's expect: block; exit 1 if any check fails.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar and no per-run report.")
+@click.option("--force", is_flag=True, help="Write into an existing output folder that ergsim did not create.")
+def run(scenarios: tuple[Path, ...], output: Path, overrides: tuple[str, ...], check: bool, quiet: bool, force: bool):
+    """Simulate one or more scenarios; write OUTPUT/<name>/<name>.mcap and summary.json.
+
+    \b
+    Examples:
+      ergsim run scenarios/exp1_obstacle_free.yaml
+      ergsim run scenarios/exp3_wall_with_dsm.yaml --set erg.update=literal -o /tmp/runs --check
+    """
+    from ergsim.run import OutputError, run_scenario
+
+    loaded = _load(scenarios, overrides, quiet)
+    code = EXIT_OK
+    for scenario in loaded:
+        progress = _Progress(scenario, enabled=not quiet)
+        try:
+            result = run_scenario(scenario, output, progress=progress, force=force)
+        except OutputError as error:
+            progress.close()
+            _fail(str(error))
+        progress.close()
+        _report(result, quiet, show_checks=check)
+        if result.status == "interrupted":
+            click.echo("interrupted: log and summary finalised", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+        if result.status == "failed" or (check and not result.passed):
+            code = EXIT_FAILED
+    sys.exit(code)
+
+
+@main.command()
+@click.argument("scenarios", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario key (repeatable).")
+def validate(scenarios: tuple[Path, ...], overrides: tuple[str, ...]):
+    """Check scenario files without simulating; exit 2 on the first bad one.
+
+    \b
+    Example:
+      ergsim validate scenarios/*.yaml
+    """
+    for scenario in _load(scenarios, overrides):
+        obstacles = len(scenario.obstacles.all)
+        click.echo(
+            f"ok: {scenario.source} ({scenario.name}: {scenario.duration:g} s, {obstacles} obstacle(s), "
+            f"{len(scenario.expect)} expectation(s))"
+        )
+
+
+def _replay_one(path: str, output: str) -> dict:
+    """Worker: load and run one scenario, return what the table needs."""
+    from ergsim.run import run_scenario
+    from ergsim.scenario import load_scenario
+
+    result = run_scenario(load_scenario(path), Path(output))
+    return {"scenario": result.scenario, "summary": result.summary, "directory": str(result.directory)}
+
+
+@main.command()
+@click.argument("directory", required=False, default="scenarios", type=click.Path(path_type=Path, file_okay=False))
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True, help="Scenarios run at once.")
+@click.option(
+    "-o", "--output", type=click.Path(path_type=Path, file_okay=False), default=DEFAULT_OUTPUT, show_default=True
+)
+def replay(directory: Path, jobs: int, output: Path):
+    """Re-run every scenario of DIRECTORY that has an expect: block and check its claims.
+
+    Prints one row per check (measured value and bound); exits 1 if any check fails.
+
+    \b
+    Example:
+      ergsim replay scenarios -j 2
+    """
+    from ergsim.run import OutputError, prepare_output
+
+    if not directory.is_dir():
+        _fail(f"{directory}: no such folder")
+    files = sorted(directory.glob("*.yaml"))
+    scenarios = [s for s in _load(files) if s.expect]
+    if not scenarios:
+        _fail(f"{directory}: no scenario with an expect: block")
+    for scenario in scenarios:
+        try:
+            prepare_output(output / scenario.name, scenario.name)
+        except OutputError as error:
+            _fail(str(error))
+    click.echo(f"replaying {len(scenarios)} scenario(s) from {directory} with {jobs} job(s)", err=True)
+    results: dict[str, dict] = {}
+    context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    try:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+            futures = {pool.submit(_replay_one, str(s.source), str(output)): s.name for s in scenarios}
+            for future in as_completed(futures):
+                name = futures[future]
+                try:
+                    results[name] = future.result()
+                except Exception as error:  # a worker crashed outright
+                    results[name] = {"scenario": name, "error": f"{type(error).__name__}: {error}"}
+                done = results[name]
+                status = done["summary"]["status"] if "summary" in done else "failed"
+                click.echo(f"  {name}: {status}", err=True)
+    except KeyboardInterrupt:
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    sys.exit(_print_replay_table([results[s.name] for s in scenarios]))
+
+
+def _print_replay_table(results: list[dict]) -> int:
+    rows = []
+    failed = False
+    for done in results:
+        name = done["scenario"]
+        if "summary" not in done:
+            rows.append((name, "run", done["error"], "", "FAILED"))
+            failed = True
+            continue
+        summary = done["summary"]
+        rtf = summary.get("realtime_factor") or 0.0
+        rows.append((name, "(run)", summary["status"], f"{rtf:.2f}x real time", ""))
+        if summary["status"] == "failed":
+            failed = True
+        for row in summary["expectations"]:
+            rows.append((name, row["check"], shown_value(row), shown_bound(row), "ok" if row["passed"] else "FAILED"))
+            failed |= not row["passed"]
+    headers = ("scenario", "check", "value", "bound", "result")
+    widths = [max(len(str(r[i])) for r in [headers, *rows]) for i in range(5)]
+    line = "  ".join(f"{{:<{w}}}" for w in widths)
+    click.echo(line.format(*headers))
+    click.echo("  ".join("-" * w for w in widths))
+    for row in rows:
+        click.echo(line.format(*row))
+    click.echo("all checks passed" if not failed else "some checks FAILED")
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+@main.command()
+@click.argument("scenarios", nargs=-1, type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Simulate at most this long (s).")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario key (repeatable).")
+def bench(scenarios: tuple[Path, ...], duration: float | None, overrides: tuple[str, ...]):
+    """ERG tick time per scenario (mean, std, p50, p99 in ms), like the paper's Fig. 14.
+
+    Runs each scenario's closed loop without writing a log. Default: every scenario in
+    scenarios/ whose ERG is enabled.
+
+    \b
+    Examples:
+      ergsim bench
+      ergsim bench scenarios/exp1_obstacle_free.yaml --duration 3
+    """
+    from ergsim.bench import PARTS, bench_scenario
+
+    paths = list(scenarios) or sorted(Path("scenarios").glob("*.yaml"))
+    if not paths:
+        _fail("no scenario given and none found in scenarios/")
+    loaded = [s for s in _load(paths, overrides, quiet=True) if s.erg.enabled]
+    click.echo(f"{'scenario':<28}{'part':<12}{'mean':>8}{'std':>8}{'p50':>8}{'p99':>8}  ms per ERG tick")
+    for scenario in loaded:
+        result = bench_scenario(scenario, duration)
+        for part in PARTS:
+            stats = result.stats(part)
+            label = scenario.name if part == PARTS[0] else ""
+            click.echo(
+                f"{label:<28}{part:<12}{stats['mean']:8.3f}{stats['std']:8.3f}{stats['p50']:8.3f}{stats['p99']:8.3f}"
+            )
+        ticks = len(result.ticks_ms["total"])
+        click.echo(
+            f"{'':<28}{ticks} ticks, {result.sim_time:g} s simulated in {result.wall_time:.2f} s "
+            f"({result.sim_time / result.wall_time:.2f}x real time)"
+        )
+
+
+def entry() -> None:
+    """Console entry point: library errors that escape become exit code 2 with their message."""
+    try:
+        main()
+    except ErgsimError as error:
+        _fail(str(error))
+
+
+if __name__ == "__main__":
+    entry()

@@ -1,0 +1,68 @@
+"""ERG compute time per scenario, like the paper's Fig. 14.
+
+Each scenario's closed loop runs without a log; every ERG tick's wall time is split into
+the navigation field, the prediction, the margins, the safeguard's extra predictions and the
+total. Numbers to compare between runs on one machine, never asserted.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ergsim.build import build_world
+from ergsim.scenario import Scenario
+from ergsim.sim.loop import ClosedLoop
+from ergsim.sim.plant import PyBulletPlant
+
+PARTS = ("nf", "prediction", "margins", "safeguard", "total")
+
+
+@dataclass
+class BenchResult:
+    """Per part, ERG tick times in ms; plus the run's wall time and real-time factor."""
+
+    scenario: str
+    ticks_ms: dict[str, np.ndarray] = field(default_factory=dict)
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+
+    def stats(self, part: str) -> dict[str, float]:
+        values = self.ticks_ms[part]
+        return {
+            "mean": float(values.mean()),
+            "std": float(values.std()),
+            "p50": float(np.percentile(values, 50)),
+            "p99": float(np.percentile(values, 99)),
+        }
+
+
+class _Timings:
+    def __init__(self) -> None:
+        self.ms: dict[str, list[float]] = {part: [] for part in PARTS}
+
+    def on_control(self, tick) -> None:
+        pass
+
+    def on_erg(self, t, step) -> None:
+        for part in PARTS:
+            self.ms[part].append(step.compute_ms[part])
+
+
+def bench_scenario(scenario: Scenario, duration: float | None = None) -> BenchResult:
+    """Run ``scenario`` (for ``duration`` s, default its own) and time every ERG tick."""
+    world = build_world(scenario)
+    if world.governor is None:
+        raise ValueError(f"{scenario.name}: the ERG is disabled, nothing to time")
+    timings = _Timings()
+    sim_time = scenario.duration if duration is None else min(duration, scenario.duration)
+    with PyBulletPlant(
+        world.description, world.limits, world.control_period, scenario.robot.q0, scenario.robot.dq0
+    ) as plant:
+        loop = ClosedLoop(plant, world.controller, world.reference, world.governor)
+        start = time.perf_counter()
+        loop.run(sim_time, (timings,))
+        wall = time.perf_counter() - start
+    return BenchResult(scenario.name, {part: np.array(v) for part, v in timings.ms.items()}, sim_time, wall)

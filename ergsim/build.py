@@ -1,0 +1,117 @@
+"""From a validated :class:`~ergsim.scenario.Scenario` to the library objects that simulate it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ergsim.control import PDGravity
+from ergsim.erg import Governor
+from ergsim.erg.constraints import (
+    Constraint,
+    CylinderConstraint,
+    EEVelocityConstraint,
+    JointPositionConstraint,
+    JointVelocityConstraint,
+    ObstacleConstraint,
+    SphereConstraint,
+    TerminalEnergyConstraint,
+    TorqueConstraint,
+    WallConstraint,
+)
+from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
+from ergsim.scenario import CylinderSpec, Scenario, SphereSpec, WallSpec
+from ergsim.sim.reference import StepReference
+
+
+@dataclass
+class World:
+    """Everything a run needs, built once from a scenario."""
+
+    description: PandaDescription
+    limits: PandaLimits
+    robot: RobotModel
+    controller: PDGravity
+    reference: StepReference
+    obstacles: list[ObstacleConstraint]
+    governor: Governor | None
+    control_period: float
+
+
+def build_limits(scenario: Scenario) -> PandaLimits:
+    spec = scenario.robot.limits
+    return PandaLimits(
+        tau_max=spec.tau_max,
+        q_min=spec.q_min,
+        q_max=spec.q_max,
+        dq_max=spec.dq_max,
+        ee_linear_speed_max=spec.ee_linear_speed_max,
+        ee_angular_speed_max=spec.ee_angular_speed_max,
+    )
+
+
+def build_description(scenario: Scenario) -> PandaDescription:
+    payload = scenario.robot.payload
+    return PandaDescription(
+        hand=scenario.robot.hand,
+        payload=None if payload is None else Payload(payload.mass, payload.com, payload.inertia),
+    )
+
+
+def build_obstacle(spec: WallSpec | SphereSpec | CylinderSpec) -> ObstacleConstraint:
+    common = {"kappa": spec.kappa, "delta": spec.delta, "zeta": spec.zeta, "eta": spec.eta, "dsm": spec.dsm}
+    if isinstance(spec, WallSpec):
+        return WallConstraint(spec.name, spec.normal, spec.d, **common)
+    if isinstance(spec, SphereSpec):
+        return SphereConstraint(spec.name, spec.center, spec.radius, **common)
+    return CylinderConstraint(spec.name, spec.p0, spec.p1, spec.radius, **common)
+
+
+def build_limit_constraints(scenario: Scenario, limits: PandaLimits) -> list[Constraint]:
+    """The ERG's input and state constraints whose ``enabled`` is true (Sec. III-B 1-3, eq. 41)."""
+    erg = scenario.erg
+    built: list[Constraint] = []
+    if erg.torque.enabled:
+        built.append(TorqueConstraint(limits.tau_max, erg.torque.kappa))
+    if erg.joint_position.enabled:
+        term = erg.joint_position
+        built.append(JointPositionConstraint(limits.q_min, limits.q_max, term.kappa, term.delta, term.zeta))
+    if erg.joint_velocity.enabled:
+        built.append(JointVelocityConstraint(limits.dq_max, erg.joint_velocity.kappa))
+    if erg.ee_velocity.enabled:
+        built.append(
+            EEVelocityConstraint(limits.ee_linear_speed_max, limits.ee_angular_speed_max, erg.ee_velocity.kappa)
+        )
+    if erg.terminal_energy.enabled:
+        built.append(TerminalEnergyConstraint(erg.terminal_energy.e_term, erg.terminal_energy.kappa))
+    return built
+
+
+def build_world(scenario: Scenario) -> World:
+    """The robot, controller, reference, obstacles and (if enabled) the governor of ``scenario``."""
+    description = build_description(scenario)
+    limits = build_limits(scenario)
+    robot = RobotModel(description)
+    controller = PDGravity(robot, scenario.robot.kp, scenario.robot.kd)
+    reference = StepReference(scenario.robot.q0, [(step.t, step.q) for step in scenario.reference.joint_steps])
+    obstacles = [build_obstacle(spec) for spec in scenario.obstacles.all]
+    control_period = 1.0 / scenario.rates.control
+    governor = None
+    if scenario.erg.enabled:
+        erg = scenario.erg
+        governor = Governor(
+            robot,
+            scenario.robot.kp,
+            scenario.robot.kd,
+            [*build_limit_constraints(scenario, limits), *obstacles],
+            eta=erg.eta,
+            rate=scenario.rates.erg,
+            prediction_dt=erg.prediction.dt,
+            prediction_steps=erg.prediction.steps,
+            update=erg.update,
+            max_halvings=erg.max_halvings,
+            safeguard_dt=erg.safeguard_dt if erg.safeguard_dt is not None else control_period,
+        )
+        governor.reset(np.array(scenario.robot.q0))
+    return World(description, limits, robot, controller, reference, obstacles, governor, control_period)

@@ -1,0 +1,350 @@
+"""Running one scenario: the closed loop, its MCAP log, its summary.json.
+
+The run writes into ``<output root>/<scenario name>/``:
+
+- ``<name>.mcap``: the log (written as ``<name>.mcap.partial`` and renamed when finalised, so
+  a run killed outright leaves nothing that looks complete);
+- ``summary.json``: the numbers of DESIGN.md's contract and the expectation checks;
+- ``.ergsim-run``: a marker saying the folder is ergsim's, so a re-run may replace its files.
+
+An interrupted (Ctrl-C) or failed run still finalises its log and writes its summary, with
+``status`` ``interrupted`` or ``failed``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+import ergsim
+from ergsim.build import World, build_world
+from ergsim.erg.governor import GovernorStep
+from ergsim.errors import ErgsimError
+from ergsim.expectations import evaluate
+from ergsim.log import RunLog, jsonable
+from ergsim.scenario import Scenario
+from ergsim.sim.loop import ClosedLoop, ControlTick
+from ergsim.sim.mesh_clearance import MeshClearance
+from ergsim.sim.plant import PyBulletPlant
+from ergsim.sim.reflexes import KINDS
+
+MARKER = ".ergsim-run"
+OBSTACLE_KINDS = ("wall", "sphere", "cylinder")
+
+
+class OutputError(ErgsimError):
+    """The output folder cannot be used without losing something a user wrote."""
+
+
+@dataclass
+class RunResult:
+    """Where a run wrote and what it found."""
+
+    scenario: str
+    directory: Path
+    log: Path
+    summary_path: Path
+    summary: dict
+
+    @property
+    def status(self) -> str:
+        return self.summary["status"]
+
+    @property
+    def passed(self) -> bool:
+        return self.status == "completed" and all(row["passed"] for row in self.summary["expectations"])
+
+
+def versions() -> dict[str, str]:
+    """ergsim, pinocchio and pybullet versions (for the log's metadata)."""
+    found = {"ergsim": ergsim.__version__}
+    for package, key in (("pin", "pinocchio"), ("pybullet", "pybullet"), ("numpy", "numpy")):
+        try:
+            found[key] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            found[key] = "unknown"
+    return found
+
+
+def prepare_output(directory: Path, name: str, force: bool = False) -> None:
+    """Make ``directory`` ready for a run of ``name`` without overwriting anything foreign.
+
+    A folder that ergsim wrote (it holds the marker) may be reused: its run files are
+    replaced. Any other existing, non-empty folder is refused unless ``force``.
+    """
+    if directory.exists() and not directory.is_dir():
+        raise OutputError(f"{directory}: exists and is not a folder")
+    if directory.is_dir() and any(directory.iterdir()) and not (directory / MARKER).exists() and not force:
+        raise OutputError(
+            f"{directory}: exists and was not written by ergsim; choose another output folder (-o) "
+            "or pass --force to write into it"
+        )
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / MARKER).write_text(f"ergsim {ergsim.__version__} run of {name}\n")
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+class RunRecorder:
+    """Observer of the closed loop: logs every channel and accumulates the summary's numbers."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        world: World,
+        plant: PyBulletPlant,
+        log: RunLog,
+        mesh: MeshClearance | None,
+        clearance_every: int,
+        progress: Callable[[float], None] | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.world = world
+        self.plant = plant
+        self.log = log
+        self.mesh = mesh
+        self.clearance_every = clearance_every
+        self.progress = progress
+        limits = world.limits
+        self._tau_max, self._q_min, self._q_max, self._dq_max = (
+            limits.tau_max,
+            limits.q_min,
+            limits.q_max,
+            limits.dq_max,
+        )
+        self.obstacle_violation = {o.name: 0.0 for o in world.obstacles}
+        self.min_clearance = {o.name: math.inf for o in world.obstacles}
+        self.min_mesh_clearance = {o.name: math.inf for o in world.obstacles}
+        self.deltas: list[float] = []
+        self.compute_ms: list[float] = []
+        self._previous_q_r: np.ndarray | None = None
+        self._delta_was_zero = False
+        self.last_tick: ControlTick | None = None
+
+    # -- observer ------------------------------------------------------------------------
+    def on_erg(self, t: float, step: GovernorStep) -> None:
+        self.deltas.append(step.delta)
+        self.compute_ms.append(step.compute_ms["total"])
+        self.log.erg_state(
+            t,
+            q_r=self.world.reference(t),
+            q_v=step.q_v,
+            delta=step.delta,
+            delta_terms=step.terms,
+            rho_att=step.rho_att,
+            rho_rep=step.rho_rep,
+            compute_ms=step.compute_ms,
+            step_fraction=step.step_fraction,
+            predictions=step.predictions,
+        )
+        zero = step.delta <= 0.0
+        if zero and not self._delta_was_zero:
+            crossing = sorted(name for name, value in step.terms.items() if not value > 0)
+            self.log.event(t, "delta_zero", f"Δ = 0: q_v held ({', '.join(crossing)})", "warning", {"terms": crossing})
+        elif self._delta_was_zero and not zero:
+            self.log.event(t, "delta_positive", f"Δ = {step.delta:.3g}: q_v moves again")
+        self._delta_was_zero = zero
+
+    def on_control(self, tick: ControlTick) -> None:
+        t, q = tick.t, tick.q
+        self.last_tick = tick
+        self.log.joint_state(t, q, tick.dq, tick.tau_cmd, tick.tau_applied)
+        if self._previous_q_r is None or not np.array_equal(tick.q_r, self._previous_q_r):
+            if self._previous_q_r is not None:
+                self.log.event(
+                    t,
+                    "reference_change",
+                    f"q_r = {np.round(tick.q_r, 4).tolist()} rad",
+                    "info",
+                    {"q_r": tick.q_r.tolist()},
+                )
+            self._previous_q_r = tick.q_r
+        for reflex in tick.reflexes:
+            self.log.event(t, "reflex", str(reflex), "warning", reflex.as_dict())
+
+        obstacles = self.world.obstacles
+        clearances = {}
+        if obstacles:
+            points = self.world.robot.joint_points(q)
+            for obstacle in obstacles:
+                value = float(obstacle.clearance(points))
+                clearances[obstacle.name] = value
+                if value < self.min_clearance[obstacle.name]:
+                    self.min_clearance[obstacle.name] = value
+                if -value > self.obstacle_violation[obstacle.name]:
+                    self.obstacle_violation[obstacle.name] = -value
+        if tick.k % self.clearance_every == 0:
+            mesh = self.mesh.measure(q) if self.mesh is not None else {}
+            for name, value in mesh.items():
+                self.min_mesh_clearance[name] = min(self.min_mesh_clearance[name], value)
+            self.log.clearance(
+                t,
+                obstacles={
+                    name: {"clearance": value, "mesh_clearance": mesh.get(name)} for name, value in clearances.items()
+                },
+                limits={
+                    "joint_position": float(np.minimum(q - self._q_min, self._q_max - q).min()),
+                    "joint_velocity": float((self._dq_max - np.abs(tick.dq)).min()),
+                    "torque": float((self._tau_max - np.abs(tick.tau_cmd)).min()),
+                },
+            )
+            if self.progress is not None:
+                self.progress(t + self.plant.dt)
+
+    # -- summary -------------------------------------------------------------------------
+    def _final_clearance(self) -> dict[str, float]:
+        """Segment-model clearance of each obstacle in the final state, m."""
+        if not self.world.obstacles:
+            return {}
+        points = self.world.robot.joint_points(self.plant.q)
+        return {o.name: float(o.clearance(points)) for o in self.world.obstacles}
+
+    def summary(self, status: str, wall_time: float, error: str | None = None) -> dict:
+        world, plant = self.world, self.plant
+        sim_time = plant.t
+        max_violation = {kind: plant.monitor.max_violation[kind] for kind in KINDS}
+        for kind in OBSTACLE_KINDS:
+            max_violation[kind] = max(
+                (self.obstacle_violation[o.name] for o in world.obstacles if o.kind == kind), default=0.0
+            )
+        for name, value in self.obstacle_violation.items():
+            max_violation[name] = value
+        end = max(sim_time - plant.dt, 0.0)
+        q_r = world.reference(end)
+        q_v = world.governor.q_v if world.governor is not None else q_r
+        deltas = np.array(self.deltas)
+        compute = np.array(self.compute_ms)
+        summary = {
+            "scenario": self.scenario.name,
+            "status": status,
+            "sim_time_s": sim_time,
+            "wall_time_s": wall_time,
+            "realtime_factor": sim_time / wall_time if wall_time > 0 else None,
+            "max_violation": max_violation,
+            "min_clearance": {name: _finite(v) for name, v in self.min_clearance.items()},
+            "min_mesh_clearance": {name: _finite(v) for name, v in self.min_mesh_clearance.items()},
+            "min_dsm": float(deltas.min()) if deltas.size else None,
+            "dsm_zero_fraction": float(np.mean(deltas <= 0.0)) if deltas.size else None,
+            "final_error": {
+                "qr_qv": float(np.linalg.norm(q_r - q_v)),
+                "qr_q": float(np.linalg.norm(q_r - plant.q)),
+                "qv_q": float(np.linalg.norm(q_v - plant.q)),
+            },
+            "final_clearance": self._final_clearance(),
+            "erg_compute_ms": _stats(compute),
+            "reflexes": [reflex.as_dict() for reflex in plant.monitor.reflexes],
+        }
+        if error is not None:
+            summary["error"] = error
+        summary["expectations"] = evaluate(self.scenario.expect, summary)
+        return summary
+
+
+class StopRequest:
+    """While active (main thread only), the first Ctrl-C asks the loop to stop at the end of
+    the current control tick, so the log is never cut mid-message; a second one interrupts
+    at once."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous = None
+
+    def __call__(self) -> bool:
+        return self.requested
+
+    def _handle(self, signum, frame) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self) -> StopRequest:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def _stats(values: np.ndarray) -> dict[str, float] | None:
+    if values.size == 0:
+        return None
+    return {
+        "mean": float(values.mean()),
+        "std": float(values.std()),
+        "p50": float(np.percentile(values, 50)),
+        "p99": float(np.percentile(values, 99)),
+        "max": float(values.max()),
+    }
+
+
+def _write_json(path: Path, data: dict) -> None:
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(json.dumps(jsonable(data), indent=2) + "\n")
+    os.replace(partial, path)
+
+
+def run_scenario(
+    scenario: Scenario,
+    output_root: Path,
+    progress: Callable[[float], None] | None = None,
+    force: bool = False,
+) -> RunResult:
+    """Simulate ``scenario`` and write its log and summary under ``output_root/<name>/``.
+
+    Raises :class:`OutputError` (before simulating) if the folder holds foreign files.
+    Ctrl-C ends the run with status ``interrupted`` and an exception inside the loop with
+    ``failed``; either way the log and summary are finalised and the result returned.
+    """
+    directory = Path(output_root) / scenario.name
+    prepare_output(directory, scenario.name, force)
+    log_path = directory / f"{scenario.name}.mcap"
+    summary_path = directory / "summary.json"
+    world = build_world(scenario)
+    plant = PyBulletPlant(
+        world.description, world.limits, dt=world.control_period, q0=scenario.robot.q0, dq0=scenario.robot.dq0
+    )
+    mesh = MeshClearance(world.description, world.obstacles) if world.obstacles else None
+    log = RunLog(log_path, scenario.name, scenario.resolved_yaml(), scenario.source, versions())
+    erg_every = round(scenario.rates.control / scenario.rates.erg)
+    recorder = RunRecorder(scenario, world, plant, log, mesh, erg_every, progress)
+    loop = ClosedLoop(plant, world.controller, world.reference, world.governor, scenario.robot.halt_on_reflex)
+    error = None
+    start = time.perf_counter()
+    try:
+        with StopRequest() as stop:
+            status = loop.run(scenario.duration, (recorder,), stop=stop)
+        if status == "interrupted":
+            log.event(plant.t, "interrupted", "run interrupted by the user", "error")
+        if status == "halted_by_reflex":
+            log.event(plant.t, "halted", f"halted by reflex: {loop.halted_by}", "error")
+    except KeyboardInterrupt:
+        status = "interrupted"
+        log.event(plant.t, "interrupted", "run interrupted by the user", "error")
+    except Exception as exc:  # a failed run still leaves a finalised log and a summary
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+        log.event(plant.t, "failed", error, "error")
+    wall_time = time.perf_counter() - start
+    try:
+        summary = recorder.summary(status, wall_time, error)
+        summary["log"] = log_path.name
+        log.close(status, jsonable(summary))
+        _write_json(summary_path, summary)
+    finally:
+        plant.close()
+        if mesh is not None:
+            mesh.close()
+    return RunResult(scenario.name, directory, log_path, summary_path, summary)

@@ -1,0 +1,33 @@
+"""Scenario → library objects."""
+
+import numpy as np
+
+from ergsim.build import build_world
+from ergsim.erg.constraints import EEVelocityConstraint, WallConstraint
+from ergsim.scenario import load_scenario
+from tests.conftest import Q0
+from tests.paths import SCENARIOS
+
+
+def test_exp3_world_has_the_papers_parameters():
+    world = build_world(load_scenario(SCENARIOS / "exp3_wall_with_dsm.yaml"))
+    governor = world.governor
+    names = [c.name for c in governor.constraints]
+    assert names == ["torque", "joint_position", "joint_velocity", "terminal_energy", "wall"]
+    assert not any(isinstance(c, EEVelocityConstraint) for c in governor.constraints)  # ee_velocity disabled
+    (wall,) = world.obstacles
+    assert isinstance(wall, WallConstraint) and wall.dsm
+    np.testing.assert_allclose(wall.normal, [np.cos(np.radians(310)), np.sin(np.radians(310)), 0.0])
+    assert (wall.offset, wall.delta, wall.zeta, wall.kappa) == (0.55, 0.01, 0.25, 100.0)
+    assert governor.predictor.dt == 0.002 and governor.predictor.steps == 100
+    assert governor.safeguard_predictor.dt == world.control_period == 0.001
+    assert governor.period == 0.01
+    np.testing.assert_allclose(governor.q_v, Q0, atol=1e-4)
+    assert world.description.payload.mass == 2.5 and not world.description.hand
+
+
+def test_erg_off_and_overrides():
+    world = build_world(load_scenario(SCENARIOS / "exp1_without_erg.yaml"))
+    assert world.governor is None
+    world = build_world(load_scenario(SCENARIOS / "exp1_obstacle_free.yaml", ["erg.update=literal", "rates.erg=1000"]))
+    assert world.governor.update_mode == "literal" and world.governor.period == 0.001

@@ -1,0 +1,122 @@
+"""The command line, end to end on real scenarios: outputs, tables and exit codes."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from ergsim.cli import main
+from tests.paths import CONFIGS
+from tests.runs import short_scenario
+
+ERGSIM = Path(sys.executable).with_name("ergsim")
+
+
+def invoke(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_help_on_every_command_has_an_example():
+    for command in ("run", "validate", "replay", "bench"):
+        result = invoke(command, "--help")
+        assert result.exit_code == 0
+        assert "Example" in result.output and f"ergsim {command}" in result.output
+
+
+def test_run_writes_outputs_and_reports(tmp_path):
+    result = invoke("run", short_scenario(tmp_path), "-o", tmp_path / "out", "--check")
+    assert result.exit_code == 0, result.output
+    assert "short: completed" in result.output
+    assert "check max_violation.wall = 0 (<= 0.0005) ok" in result.output
+    summary = json.loads((tmp_path / "out" / "short" / "summary.json").read_text())
+    assert summary["status"] == "completed"
+
+
+def test_check_failure_exits_1(tmp_path):
+    path = short_scenario(tmp_path, "strict", "  min_dsm: 1000.0\n")
+    result = invoke("run", path, "-o", tmp_path / "out", "--check", "--quiet")
+    assert result.exit_code == 1
+    assert "min_dsm" in result.output and "FAILED" in result.output
+    # Without --check the same run is not a failure.
+    assert invoke("run", path, "-o", tmp_path / "out", "--quiet").exit_code == 0
+
+
+def test_several_scenarios_and_overrides(tmp_path):
+    a, b = short_scenario(tmp_path, "a"), short_scenario(tmp_path, "b")
+    result = invoke("run", a, b, "-o", tmp_path / "out", "--set", "erg.update=literal", "--quiet")
+    assert result.exit_code == 0, result.output
+    for name in ("a", "b"):
+        text = (tmp_path / "out" / name / "summary.json").read_text()
+        assert json.loads(text)["status"] == "completed"
+
+
+def test_bad_input_exits_2_naming_file_line_and_key(tmp_path):
+    path = short_scenario(tmp_path)
+    text = path.read_text().replace("radius: 0.1", "radius: -0.1")
+    path.write_text(text)
+    result = invoke("run", path, "-o", tmp_path / "out")
+    assert result.exit_code == 2
+    line = next(i for i, row in enumerate(text.splitlines(), start=1) if "radius: -0.1" in row)
+    assert f"{path}:{line}: obstacles.spheres[0].radius: must be > 0" in result.output
+    assert not (tmp_path / "out").exists()  # nothing written
+
+
+def test_bad_override_and_missing_file_exit_2(tmp_path):
+    path = short_scenario(tmp_path)
+    result = invoke("run", path, "--set", "erg.etta=0.1", "-o", tmp_path / "out")
+    assert result.exit_code == 2 and "--set" in result.output and "eta" in result.output
+    result = invoke("validate", tmp_path / "missing.yaml")
+    assert result.exit_code == 2 and "missing.yaml" in result.output
+
+
+def test_validate(tmp_path):
+    result = invoke("validate", short_scenario(tmp_path))
+    assert result.exit_code == 0
+    assert "ok:" in result.output and "2 obstacle(s), 4 expectation(s)" in result.output
+
+
+def test_foreign_output_folder_exits_2(tmp_path):
+    (tmp_path / "out" / "short").mkdir(parents=True)
+    (tmp_path / "out" / "short" / "mine.txt").write_text("keep me")
+    result = invoke("run", short_scenario(tmp_path), "-o", tmp_path / "out")
+    assert result.exit_code == 2 and "not written by ergsim" in result.output
+    assert (tmp_path / "out" / "short" / "mine.txt").read_text() == "keep me"
+
+
+def test_replay_table_and_exit_codes(tmp_path):
+    folder = tmp_path / "scenarios"
+    folder.mkdir()
+    short_scenario(folder, "good")
+    short_scenario(folder, "bad", "  final_error: {qr_q: 0.0}\n")
+    (folder / "notes.yaml").write_text(f"name: notes\nduration: 1\ninclude: {CONFIGS}/erg_paper.yaml\n")  # no expect
+    result = invoke("replay", folder, "-j", "2", "-o", tmp_path / "out")
+    assert result.exit_code == 1, result.output
+    rows = [line.split() for line in result.output.splitlines()]
+    assert ["good", "max_violation.wall", "0", "<=", "0.0005", "ok"] in rows
+    assert any(row[:2] == ["bad", "final_error.qr_q"] and row[-1] == "FAILED" for row in rows)
+    assert "some checks FAILED" in result.output
+    assert not (tmp_path / "out" / "notes").exists()
+    (folder / "bad.yaml").unlink()
+    assert invoke("replay", folder, "-o", tmp_path / "out").exit_code == 0
+
+
+def test_bench_prints_tick_times(tmp_path):
+    result = invoke("bench", short_scenario(tmp_path), "--duration", "0.2")
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert lines[0].split()[:6] == ["scenario", "part", "mean", "std", "p50", "p99"]
+    assert lines[1].split()[:2] == ["short", "nf"]
+    assert any(line.split()[0] == "total" for line in lines[2:])
+    assert "20 ticks" in result.output
+
+
+@pytest.mark.skipif(not ERGSIM.exists(), reason="the ergsim console script is not installed next to this Python")
+def test_console_script_exit_codes_and_clean_stdout(tmp_path):
+    ok = subprocess.run([ERGSIM, "validate", short_scenario(tmp_path)], capture_output=True, text=True)
+    assert ok.returncode == 0 and ok.stdout.startswith("ok: ")
+    assert "pybullet build time" not in ok.stdout + ok.stderr
+    bad = subprocess.run([ERGSIM, "validate", tmp_path / "nope.yaml"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "nope.yaml" in bad.stderr

@@ -1,0 +1,156 @@
+"""A real run: its log, read back and validated message by message, and its summary."""
+
+import json
+import os
+import signal
+
+import jsonschema
+import numpy as np
+import pytest
+
+from ergsim.log import read_log
+from ergsim.run import MARKER, OutputError, run_scenario
+from ergsim.scenario import load_scenario
+from tests.runs import short_scenario
+
+SUMMARY_KEYS = {
+    "scenario",
+    "status",
+    "sim_time_s",
+    "wall_time_s",
+    "realtime_factor",
+    "max_violation",
+    "min_clearance",
+    "min_mesh_clearance",
+    "min_dsm",
+    "dsm_zero_fraction",
+    "final_error",
+    "erg_compute_ms",
+    "reflexes",
+    "expectations",
+}
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """One completed run, shared by the tests that only read it."""
+    directory = tmp_path_factory.mktemp("run")
+    scenario = load_scenario(short_scenario(directory))
+    return run_scenario(scenario, directory / "out")
+
+
+def test_outputs_and_summary(finished):
+    assert finished.directory.name == "short"
+    assert finished.log.is_file() and not finished.log.with_name("short.mcap.partial").exists()
+    assert (finished.directory / MARKER).is_file()
+    summary = json.loads(finished.summary_path.read_text())
+    assert summary.keys() >= SUMMARY_KEYS
+    assert summary["status"] == "completed"
+    assert summary["sim_time_s"] == pytest.approx(0.4)
+    assert set(summary["max_violation"]) >= {
+        "torque",
+        "joint_position",
+        "joint_velocity",
+        "ee_linear_velocity",
+        "ee_angular_velocity",
+        "wall",
+        "sphere",
+        "cylinder",
+    }
+    assert set(summary["min_clearance"]) == set(summary["min_mesh_clearance"]) == {"wall", "ball"}
+    assert summary["min_mesh_clearance"]["wall"] < summary["min_clearance"]["wall"]
+    assert set(summary["erg_compute_ms"]) == {"mean", "std", "p50", "p99", "max"}
+    assert [row["check"] for row in summary["expectations"]] == [
+        "max_violation.wall",
+        "max_violation.torque",
+        "min_mesh_clearance.wall",
+        "status",
+    ]
+    assert all(row["passed"] for row in summary["expectations"])
+    assert finished.passed
+
+
+def test_every_message_of_a_real_log_validates_against_its_schema(finished):
+    contents = read_log(finished.log)
+    assert contents.complete and contents.status == "completed"
+    counts = {topic: len(messages) for topic, messages in contents.messages.items()}
+    assert counts["/robot/joint_state"] == 400  # 1 kHz
+    assert counts["/erg/state"] == counts["/constraints/clearance"] == 40  # 100 Hz
+    assert counts["/events"] >= 1  # the reference change at 0.1 s
+    for topic, messages in contents.messages.items():
+        validator = jsonschema.Draft202012Validator(contents.schemas[topic])
+        for message in messages:
+            validator.validate(message)
+    metadata = contents.metadata["scenario"]
+    assert metadata["name"] == "short" and {"ergsim", "pinocchio", "pybullet"} <= metadata.keys()
+    assert "normal_deg" in metadata["yaml"] or "normal" in metadata["yaml"]
+    assert contents.attachments["short.yaml"].startswith(b"name: short")
+
+
+def test_log_series_match_the_summary(finished):
+    contents = read_log(finished.log)
+    summary = finished.summary
+    _, clearance = contents.series("/constraints/clearance", "obstacles.wall.clearance")
+    assert clearance.min() >= summary["min_clearance"]["wall"] - 1e-12  # the summary sees every control tick
+    _, mesh = contents.series("/constraints/clearance", "obstacles.wall.mesh_clearance")
+    assert mesh.min() == pytest.approx(summary["min_mesh_clearance"]["wall"])
+    _, delta = contents.series("/erg/state", "delta")
+    assert delta.min() == pytest.approx(summary["min_dsm"])
+    _, q = contents.series("/robot/joint_state", "q")
+    assert q.shape == (400, 7)
+    events = [m["kind"] for m in contents.messages["/events"]]
+    assert "reference_change" in events
+
+
+def test_foreign_output_folder_is_refused(tmp_path):
+    scenario = load_scenario(short_scenario(tmp_path))
+    foreign = tmp_path / "out" / "short"
+    foreign.mkdir(parents=True)
+    (foreign / "notes.txt").write_text("my notes")
+    with pytest.raises(OutputError, match="was not written by ergsim"):
+        run_scenario(scenario, tmp_path / "out")
+    assert (foreign / "notes.txt").read_text() == "my notes"
+    assert not (foreign / "short.mcap").exists()
+    result = run_scenario(scenario, tmp_path / "out", force=True)
+    assert result.status == "completed" and (foreign / "notes.txt").read_text() == "my notes"
+
+
+def test_rerun_replaces_its_own_outputs(tmp_path):
+    scenario = load_scenario(short_scenario(tmp_path))
+    first = run_scenario(scenario, tmp_path / "out")
+    stamp = first.summary_path.stat().st_mtime_ns
+    second = run_scenario(scenario, tmp_path / "out")
+    assert second.summary_path.stat().st_mtime_ns >= stamp
+    assert read_log(second.log).complete
+
+
+def test_ctrl_c_finalises_log_and_summary(tmp_path):
+    scenario = load_scenario(short_scenario(tmp_path))
+
+    def press_ctrl_c(t):
+        if t > 0.15:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    result = run_scenario(scenario, tmp_path / "out", progress=press_ctrl_c)
+    assert result.status == "interrupted"
+    assert 0.15 < result.summary["sim_time_s"] < 0.2
+    contents = read_log(result.log)
+    assert contents.status == "interrupted" and contents.complete
+    assert any(m["kind"] == "interrupted" for m in contents.messages["/events"])
+    assert json.loads(result.summary_path.read_text())["status"] == "interrupted"
+    assert not result.passed
+
+
+def test_an_exception_in_the_loop_gives_a_failed_run_with_its_log(tmp_path):
+    scenario = load_scenario(short_scenario(tmp_path))
+
+    def explode(t):
+        if t > 0.2:
+            raise RuntimeError("sensor on fire")
+
+    result = run_scenario(scenario, tmp_path / "out", progress=explode)
+    assert result.status == "failed"
+    assert result.summary["error"] == "RuntimeError: sensor on fire"
+    contents = read_log(result.log)
+    assert contents.status == "failed"
+    assert np.isclose(contents.messages["/robot/joint_state"][-1]["t"], 0.2, atol=0.011)
