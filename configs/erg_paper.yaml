@@ -1,0 +1,13 @@
+# The paper's ERG parameters (Sec. V-B and V-C, Exp. 1). SI units, angles in rad.
+include: panda.yaml
+rates: {control: 1000, erg: 100, perception: 100}   # Hz
+erg:
+  enabled: true
+  update: safeguarded        # or literal: eq. (12) as written (see README, "The discrete update")
+  eta: 0.05                  # rad, attraction smoothing, eq. (14)
+  prediction: {dt: 0.002, steps: 100}               # s, and samples: a 200 ms horizon
+  terminal_energy: {e_term: 12.0, kappa: 7.5}       # J; eq. (41)
+  torque: {kappa: 9.0}                              # eq. (34)
+  joint_position: {kappa: 115.0, delta: 0.1, zeta: 0.15}   # delta, zeta in rad; eqs. (16), (35)
+  joint_velocity: {kappa: 70.0}                     # eq. (36)
+  ee_velocity: {kappa: 70.0}                        # eq. (37)
