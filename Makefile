@@ -15,18 +15,21 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# A paper experiment (Exp. 3, the wall with its DSM): log and summary under outputs/.
 run: setup
-	$(BIN)/python examples/erg_ticks.py
+	$(BIN)/ergsim run scenarios/exp3_wall_with_dsm.yaml
 
 lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# Lint, the whole suite, then the paper's experiments replayed against their claims.
 test: lint
 	$(BIN)/python -m pytest
+	$(BIN)/ergsim replay scenarios -j 2
 
 bench: setup
-	$(BIN)/python benchmarks/erg_tick.py
+	$(BIN)/ergsim bench
 
 clean:
 	rm -rf $(VENV) build *.egg-info
