@@ -11,6 +11,15 @@ from __future__ import annotations
 
 from ergsim.scenario.errors import Problem, ScenarioError
 from ergsim.scenario.loader import load_scenario, parse_override
+from ergsim.scenario.motion import (
+    HumanPartSpec,
+    HumanSpec,
+    PerceptionSpec,
+    PlateSpec,
+    PoseKeyframe,
+    PoseReferenceSpec,
+    TraceSpec,
+)
 from ergsim.scenario.schema import (
     CylinderSpec,
     ErgSpec,
@@ -33,10 +42,16 @@ __all__ = [
     "CylinderSpec",
     "ErgSpec",
     "Expectation",
+    "HumanPartSpec",
+    "HumanSpec",
     "JointStep",
     "LimitsSpec",
     "ObstaclesSpec",
     "PayloadSpec",
+    "PerceptionSpec",
+    "PlateSpec",
+    "PoseKeyframe",
+    "PoseReferenceSpec",
     "PredictionSpec",
     "Problem",
     "Rates",
@@ -46,6 +61,7 @@ __all__ = [
     "ScenarioError",
     "SphereSpec",
     "TermSpec",
+    "TraceSpec",
     "WallSpec",
     "load_scenario",
     "parse_override",

@@ -39,6 +39,17 @@ from ergsim.scenario.fields import (
     show,
     suggest,
 )
+from ergsim.scenario.motion import (
+    HUMAN_TABLE,
+    PERCEPTION_TABLE,
+    POSE_TABLE,
+    HumanSpec,
+    PerceptionSpec,
+    PoseReferenceSpec,
+    read_humans,
+    read_perception,
+    read_pose,
+)
 
 N_JOINTS = 7
 
@@ -180,9 +191,11 @@ class JointStep(_Value):
 
 @dataclass(frozen=True, eq=False)
 class ReferenceSpec(_Value):
-    """The reference q_r(t): piecewise constant, q0 until the first step."""
+    """The reference q_r(t): piecewise constant joint steps (q0 until the first step), or an
+    end-effector ``pose`` reference turned into q_r by IK (:mod:`ergsim.scenario.motion`)."""
 
     joint_steps: tuple[JointStep, ...]
+    pose: PoseReferenceSpec | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -282,7 +295,10 @@ class Scenario(_Value):
     erg: ErgSpec
     reference: ReferenceSpec
     obstacles: ObstaclesSpec
+    humans: tuple[HumanSpec, ...]
+    perception: PerceptionSpec
     expect: tuple[Expectation, ...]
+    windows: tuple[tuple[float, float], ...]
     source: Path
     source_text: str
     resolved: dict[str, Any]
@@ -369,7 +385,7 @@ _ERG: dict[str, Field] = {
 }
 
 _STEP = {"t": Number(ge=0), "q": _JOINTS}
-_REFERENCE = {"joint_steps": Items(_STEP)}
+_REFERENCE = {"joint_steps": Items(_STEP), "pose": Block(POSE_TABLE, OMIT)}
 
 _SHAPE = {
     "delta": Number(ge=0),
@@ -395,6 +411,8 @@ _TOP = {
     "erg": Block(_ERG, switch="enabled"),
     "reference": Block(_REFERENCE),
     "obstacles": Block(_OBSTACLES),
+    "humans": Items(HUMAN_TABLE),
+    "perception": Block(PERCEPTION_TABLE),
     "expect": Raw({}),
 }
 
@@ -422,10 +440,36 @@ _PLAIN_METRICS = (
     "final_error.qr_qv",
     "final_error.qr_q",
     "final_error.qv_q",
+    "max_error.qr_q",
+    "max_error.qr_qv",
+    "delta_zero_time_s",
     "max_speed_when_delta_zero",
+    "human.violation_time_s",
+    "human.delta_zero_fraction",
+    "human.max_ee_speed",
+    "human.max_joint_speed",
+    "human.mean_ee_speed",
+    "human.delta_zero_fraction_perceived",
+    "human.max_marker_speed",
+    "max_ee_speed",
+    "ik.max_position_error",
+    "ik.max_rotation_error",
+    "ik.unreachable_events",
     "status",
     "reflexes",
 )
+
+
+#: Metrics for which a bare number in ``expect`` is a lower bound (all others: an upper bound).
+_LOWER_BOUND_PREFIXES = ("min_", "final_clearance.", "human.delta_zero_fraction", "human.max_marker_speed")
+#: What a window of ``expect: windows:`` measures between its ``from`` and ``to`` times.
+WINDOW_METRICS = ("max_error.qr_q", "max_error.qr_qv", "max_ee_speed")
+
+
+def is_lower_bound(check: str) -> bool:
+    """Whether a bare number bounds ``check`` from below (clearances, DSM) rather than above."""
+    metric = check.split(".", 2)[2] if check.startswith("windows.") else check
+    return metric.startswith(_LOWER_BOUND_PREFIXES)
 
 
 def metric_paths(obstacle_names: tuple[str, ...]) -> tuple[str, ...]:
@@ -436,6 +480,7 @@ def metric_paths(obstacle_names: tuple[str, ...]) -> tuple[str, ...]:
         *(f"min_clearance.{name}" for name in obstacle_names),
         *(f"min_mesh_clearance.{name}" for name in obstacle_names),
         *(f"final_clearance.{name}" for name in obstacle_names),
+        *(f"min_perceived_clearance.{name}" for name in obstacle_names),
         *_PLAIN_METRICS,
     )
 
@@ -463,6 +508,13 @@ def build_scenario(
     limits = values["robot"]["limits"] if ok(values["robot"]) else None
     _check_reference(report, values["reference"], values["duration"], limits)
     names = _check_obstacles(report, values["obstacles"])
+    humans = read_humans(report, values["humans"], values["duration"]) if ok(values["humans"]) else ()
+    names = _check_human_names(report, humans, names)
+    perception = read_perception(report, values["perception"], values["rates"])
+    pose = read_pose(report, values["reference"]["pose"], values["duration"]) if ok(values["reference"]) else None
+    if pose is not None and values["reference"]["joint_steps"]:
+        report.error(("reference",), "give either joint_steps or pose, not both")
+    _absolute_trace_paths(resolved, humans, pose)
     expect = _read_expect(report, ("expect",), values["expect"], names) if ok(values["expect"]) else ()
     report.raise_if_errors()
     return Scenario(
@@ -473,9 +525,12 @@ def build_scenario(
         rates=Rates(**values["rates"]),
         robot=_robot(values["robot"]),
         erg=_erg(values["erg"]),
-        reference=ReferenceSpec(tuple(JointStep(**step) for step in values["reference"]["joint_steps"])),
+        reference=ReferenceSpec(tuple(JointStep(**step) for step in values["reference"]["joint_steps"]), pose),
         obstacles=_obstacles(values["obstacles"]),
+        humans=humans,
+        perception=perception,
         expect=expect,
+        windows=_windows(values["expect"]) if ok(values["expect"]) else (),
         source=source,
         source_text=source_text,
         resolved=resolved,
@@ -598,6 +653,30 @@ def _check_obstacles(report: Report, obstacles: dict[str, Any]) -> tuple[str, ..
     return tuple(first)
 
 
+def _check_human_names(report: Report, humans: tuple[HumanSpec, ...], names: tuple[str, ...]) -> tuple[str, ...]:
+    """Human body parts are obstacles named <human>_<part>: unique among all obstacles."""
+    taken = set(names)
+    out = list(names)
+    for i, human in enumerate(humans):
+        for part in human.parts:
+            if part.name in taken:
+                report.error(("humans", i, "name"), f"obstacle name {part.name!r} (human {human.name!r}) is taken")
+                continue
+            taken.add(part.name)
+            out.append(part.name)
+    return tuple(out)
+
+
+def _absolute_trace_paths(resolved: dict[str, Any], humans: tuple[HumanSpec, ...], pose) -> None:
+    """Trace paths in ``resolved`` become absolute, so the resolved YAML loads from anywhere."""
+    for human, plain in zip(humans, resolved.get("humans", []), strict=False):
+        if human.trace.path is not None:
+            plain["trace"][human.trace.kind] = str(human.trace.path)
+    if pose is not None and pose.plate is not None and pose.plate.trace.path is not None:
+        trace = resolved["reference"]["pose"]["plate"]["trace"]
+        trace[pose.plate.trace.kind] = str(pose.plate.trace.path)
+
+
 def _check_normal(report: Report, here: KeyPath, wall: dict[str, Any]) -> None:
     given = [key for key in ("normal", "normal_deg") if wall[key] is not None]
     if len(given) != 1:
@@ -620,6 +699,9 @@ def _read_expect(
         for key, value in mapping.items():
             where = (*here, key)
             check = f"{prefix}.{key}" if prefix else str(key)
+            if check == "windows":
+                out.extend(_read_windows(report, where, value, obstacle_names))
+                continue
             if check in metrics:
                 if check in found:
                     report.error(where, f"check {check!r} is given twice (also at {format_key(found[check])})")
@@ -645,6 +727,51 @@ def _read_expect(
 
     walk("", expect, path)
     return tuple(out)
+
+
+def _read_windows(report: Report, here: KeyPath, windows: object, obstacle_names: tuple[str, ...]) -> list[Expectation]:
+    """``windows: [{from: t0, to: t1, max_error: {qr_q: ...}, min_clearance: {...}}]``: checks
+    of metrics measured between t0 and t1 (s), named ``windows.<i>.<metric>``."""
+    if not isinstance(windows, list):
+        report.error(here, f"expected a list of windows {{from: t0, to: t1, <checks>}}, got {show(windows)}")
+        return []
+    metrics = (*WINDOW_METRICS, *(f"min_clearance.{name}" for name in obstacle_names))
+    out: list[Expectation] = []
+    for i, window in enumerate(windows):
+        where = (*here, i)
+        if not isinstance(window, dict):
+            report.error(where, f"expected a mapping, got {show(window)}")
+            continue
+        bounds = {key: number(report, (*where, key), window.get(key)) for key in ("from", "to")}
+        if BAD not in bounds.values() and not bounds["to"] > bounds["from"]:
+            report.error((*where, "to"), f"must be after from ({fmt(bounds['from'])} s), got {fmt(bounds['to'])}")
+        checks = {key: value for key, value in window.items() if key not in ("from", "to")}
+        inner = _read_expect_paths(report, where, checks, metrics)
+        out.extend(Expectation(f"windows.{i}.{e.check}", e.min, e.max, e.equals, e.any_of) for e in inner)
+    return out
+
+
+def _read_expect_paths(
+    report: Report, here: KeyPath, checks: dict[str, Any], metrics: tuple[str, ...]
+) -> list[Expectation]:
+    """Nested or dotted checks against an explicit list of metric paths."""
+    prefixes = sorted({m.rsplit(".", 1)[0] for m in metrics if "." in m})
+    out: list[Expectation] = []
+
+    def walk(prefix: str, mapping: dict[str, Any], where: KeyPath) -> None:
+        for key, value in mapping.items():
+            check = f"{prefix}.{key}" if prefix else str(key)
+            if check in metrics:
+                expectation = _expectation(report, (*where, key), check, value)
+                if expectation is not None:
+                    out.append(expectation)
+            elif check in prefixes and isinstance(value, dict):
+                walk(check, value, (*where, key))
+            else:
+                report.error((*where, key), f"unknown window check {check!r}{suggest(check, [*metrics, 'from', 'to'])}")
+
+    walk("", checks, here)
+    return out
 
 
 def _expectation(report: Report, here: KeyPath, check: str, value: object) -> Expectation | None:
@@ -673,7 +800,7 @@ def _expectation(report: Report, here: KeyPath, check: str, value: object) -> Ex
     bound = number(report, here, value, " (or a mapping {min: ..., max: ...})")
     if bound is BAD:
         return None
-    if check.startswith(("min_", "final_clearance.")):  # clearances: a bare number is a lower bound
+    if is_lower_bound(check):
         return Expectation(check, min=bound)
     return Expectation(check, max=bound)
 
@@ -702,6 +829,11 @@ def _reflexes(report: Report, here: KeyPath, value: object) -> Expectation | Non
 # --------------------------------------------------------------------------------------------
 # Building the objects (every value is valid by now)
 # --------------------------------------------------------------------------------------------
+
+
+def _windows(expect: dict[str, Any]) -> tuple[tuple[float, float], ...]:
+    """The (from, to) times of ``expect: windows:`` (valid by now), s."""
+    return tuple((float(w["from"]), float(w["to"])) for w in expect.get("windows", []))
 
 
 def _robot(v: dict[str, Any]) -> RobotSpec:

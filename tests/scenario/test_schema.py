@@ -85,8 +85,11 @@ def test_defaults(tmp_path: Path) -> None:
     assert list(s.resolved) == ["name", "description", "duration", "seed", "rates", "robot", "erg"] + [
         "reference",
         "obstacles",
+        "humans",
+        "perception",
         "expect",
     ]
+    assert s.humans == () and s.perception.latency == 0.0 and s.reference.pose is None
 
 
 def test_payload_null_and_inertia(tmp_path: Path) -> None:
