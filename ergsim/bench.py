@@ -26,6 +26,7 @@ class BenchResult:
 
     scenario: str
     ticks_ms: dict[str, np.ndarray] = field(default_factory=dict)
+    predictions: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     sim_time: float = 0.0
     wall_time: float = 0.0
 
@@ -42,6 +43,7 @@ class BenchResult:
 class _Timings:
     def __init__(self) -> None:
         self.ms: dict[str, list[float]] = {part: [] for part in PARTS}
+        self.predictions: list[int] = []
 
     def on_control(self, tick) -> None:
         pass
@@ -49,6 +51,7 @@ class _Timings:
     def on_erg(self, t, step) -> None:
         for part in PARTS:
             self.ms[part].append(step.compute_ms[part])
+        self.predictions.append(step.predictions)
 
 
 def bench_scenario(scenario: Scenario, duration: float | None = None) -> BenchResult:
@@ -61,8 +64,9 @@ def bench_scenario(scenario: Scenario, duration: float | None = None) -> BenchRe
     with PyBulletPlant(
         world.description, world.limits, world.control_period, scenario.robot.q0, scenario.robot.dq0
     ) as plant:
-        loop = ClosedLoop(plant, world.controller, world.reference, world.governor)
+        loop = ClosedLoop(plant, world.controller, world.reference, world.governor, environment=world.environment)
         start = time.perf_counter()
         loop.run(sim_time, (timings,))
         wall = time.perf_counter() - start
-    return BenchResult(scenario.name, {part: np.array(v) for part, v in timings.ms.items()}, sim_time, wall)
+    ticks = {part: np.array(v) for part, v in timings.ms.items()}
+    return BenchResult(scenario.name, ticks, np.array(timings.predictions), sim_time, wall)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,21 +23,31 @@ from ergsim.erg.constraints import (
 )
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
 from ergsim.scenario import CylinderSpec, Scenario, SphereSpec, WallSpec
+from ergsim.sim.environment import Environment
 from ergsim.sim.reference import StepReference
 
 
 @dataclass
 class World:
-    """Everything a run needs, built once from a scenario."""
+    """Everything a run needs, built once from a scenario.
+
+    ``obstacles`` are what the ERG avoids: the static ones and the people as perceived.
+    ``true_obstacles`` are what clearances and violations are measured against: the static
+    ones and the people where they really are. ``perceived`` maps a person's body part to
+    its perceived obstacle (for the perceived clearances).
+    """
 
     description: PandaDescription
     limits: PandaLimits
     robot: RobotModel
     controller: PDGravity
-    reference: StepReference
+    reference: Callable[[float], np.ndarray]
     obstacles: list[ObstacleConstraint]
+    true_obstacles: list[ObstacleConstraint]
+    perceived: dict[str, ObstacleConstraint]
     governor: Governor | None
     control_period: float
+    environment: Environment | None = None
 
 
 def build_limits(scenario: Scenario) -> PandaLimits:
@@ -94,9 +105,29 @@ def build_world(scenario: Scenario) -> World:
     limits = build_limits(scenario)
     robot = RobotModel(description)
     controller = PDGravity(robot, scenario.robot.kp, scenario.robot.kd)
-    reference = StepReference(scenario.robot.q0, [(step.t, step.q) for step in scenario.reference.joint_steps])
-    obstacles = [build_obstacle(spec) for spec in scenario.obstacles.all]
+    static = [build_obstacle(spec) for spec in scenario.obstacles.all]
     control_period = 1.0 / scenario.rates.control
+    environment = None
+    reference: Callable[[float], np.ndarray]
+    if scenario.humans or scenario.reference.pose is not None:
+        environment = Environment(
+            scenario.humans,
+            scenario.perception,
+            scenario.reference.pose,
+            robot,
+            limits.q_min,
+            limits.q_max,
+            scenario.robot.q0,
+            perception_every=round(scenario.rates.control / scenario.rates.perception),
+            seed=scenario.seed,
+        )
+    if scenario.reference.pose is not None:
+        reference = environment.reference
+    else:
+        reference = StepReference(scenario.robot.q0, [(step.t, step.q) for step in scenario.reference.joint_steps])
+    perceived = {o.name: o for o in environment.perceived_obstacles} if environment is not None else {}
+    obstacles = [*static, *perceived.values()]
+    true_obstacles = [*static, *(environment.true_obstacles if environment is not None else [])]
     governor = None
     if scenario.erg.enabled:
         erg = scenario.erg
@@ -114,4 +145,16 @@ def build_world(scenario: Scenario) -> World:
             safeguard_dt=erg.safeguard_dt if erg.safeguard_dt is not None else control_period,
         )
         governor.reset(np.array(scenario.robot.q0))
-    return World(description, limits, robot, controller, reference, obstacles, governor, control_period)
+    return World(
+        description,
+        limits,
+        robot,
+        controller,
+        reference,
+        obstacles,
+        true_obstacles,
+        perceived,
+        governor,
+        control_period,
+        environment,
+    )

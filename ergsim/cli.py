@@ -174,7 +174,7 @@ def validate(scenarios: tuple[Path, ...], overrides: tuple[str, ...]):
       ergsim validate scenarios/*.yaml
     """
     for scenario in _load(scenarios, overrides):
-        obstacles = len(scenario.obstacles.all)
+        obstacles = len(scenario.obstacles.all) + sum(len(human.parts) for human in scenario.humans)
         click.echo(
             f"ok: {scenario.source} ({scenario.name}: {scenario.duration:g} s, {obstacles} obstacle(s), "
             f"{len(scenario.expect)} expectation(s))"

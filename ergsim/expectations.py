@@ -12,9 +12,12 @@ def lookup(summary: dict, path: str) -> Any:
     """The value at a dotted ``path`` of ``summary`` (``None`` if absent)."""
     value: Any = summary
     for part in path.split("."):
-        if not isinstance(value, dict) or part not in value:
+        if isinstance(value, list) and part.isdigit() and int(part) < len(value):
+            value = value[int(part)]
+        elif isinstance(value, dict) and part in value:
+            value = value[part]
+        else:
             return None
-        value = value[part]
     return value
 
 

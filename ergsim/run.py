@@ -97,8 +97,32 @@ def _finite(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
+class _Window:
+    """Metrics between two times of ``expect: windows:``."""
+
+    def __init__(self, start: float, stop: float, obstacles: list[str]) -> None:
+        self.start, self.stop = start, stop
+        self.max_error = {"qr_q": 0.0, "qr_qv": 0.0}
+        self.min_clearance = dict.fromkeys(obstacles, math.inf)
+        self.max_ee_speed = 0.0
+
+    def as_dict(self) -> dict:
+        return {
+            "from": self.start,
+            "to": self.stop,
+            "max_error": dict(self.max_error),
+            "min_clearance": {name: _finite(v) for name, v in self.min_clearance.items()},
+            "max_ee_speed": self.max_ee_speed,
+        }
+
+
 class RunRecorder:
-    """Observer of the closed loop: logs every channel and accumulates the summary's numbers."""
+    """Observer of the closed loop: logs every channel and accumulates the summary's numbers.
+
+    Clearances and violations are measured on the true state against the true obstacles (the
+    people where they really are), at every control tick with the segment model and at the ERG
+    rate with PyBullet's meshes; perceived clearances use the obstacles the ERG sees.
+    """
 
     def __init__(
         self,
@@ -124,17 +148,38 @@ class RunRecorder:
             limits.q_max,
             limits.dq_max,
         )
-        self.obstacle_violation = {o.name: 0.0 for o in world.obstacles}
-        self.min_clearance = {o.name: math.inf for o in world.obstacles}
-        self.min_mesh_clearance = {o.name: math.inf for o in world.obstacles}
+        names = [o.name for o in world.true_obstacles]
+        self.obstacle_violation = dict.fromkeys(names, 0.0)
+        self.min_clearance = dict.fromkeys(names, math.inf)
+        self.min_mesh_clearance = dict.fromkeys(names, math.inf)
+        self.min_perceived_clearance = dict.fromkeys(world.perceived, math.inf)
+        self.human_names = set(world.perceived)
+        self.windows = [_Window(start, stop, names) for start, stop in scenario.windows]
+        self.max_error = {"qr_q": 0.0, "qr_qv": 0.0}
+        self.max_ee_speed = 0.0
         self.deltas: list[float] = []
         self.compute_ms: list[float] = []
+        self.delta = math.inf  # the latest Δ: q_v is held while it is 0
+        self.delta_zero_ticks = 0
+        self.max_speed_when_delta_zero = 0.0
+        self.human_violation_ticks = 0
+        self.human_violation_delta_zero_ticks = 0
+        self.human_max_ee_speed = 0.0
+        self.human_ee_speed_sum = 0.0
+        self.human_max_joint_speed = 0.0
+        self.perceived_violation_ticks = 0
+        self.perceived_violation_delta_zero = 0
         self._previous_q_r: np.ndarray | None = None
         self._delta_was_zero = False
-        self.last_tick: ControlTick | None = None
 
     # -- observer ------------------------------------------------------------------------
     def on_erg(self, t: float, step: GovernorStep) -> None:
+        self.delta = step.delta
+        if self.world.perceived and step.prediction is not None and step.prediction.valid:
+            now = step.prediction.points[0]
+            if any(float(o.clearance(now)) < 0.0 for o in self.world.perceived.values()):
+                self.perceived_violation_ticks += 1
+                self.perceived_violation_delta_zero += step.delta <= 0.0
         self.deltas.append(step.delta)
         self.compute_ms.append(step.compute_ms["total"])
         self.log.erg_state(
@@ -158,11 +203,14 @@ class RunRecorder:
         self._delta_was_zero = zero
 
     def on_control(self, tick: ControlTick) -> None:
-        t, q = tick.t, tick.q
-        self.last_tick = tick
-        self.log.joint_state(t, q, tick.dq, tick.tau_cmd, tick.tau_applied)
+        t, q, dq = tick.t, tick.q, tick.dq
+        world = self.world
+        self.log.joint_state(t, q, dq, tick.tau_cmd, tick.tau_applied)
+        if world.environment is not None:
+            for event in world.environment.drain_events():
+                self.log.event(event.t, event.kind, event.message, event.level, event.data)
         if self._previous_q_r is None or not np.array_equal(tick.q_r, self._previous_q_r):
-            if self._previous_q_r is not None:
+            if self._previous_q_r is not None and world.environment is None:
                 self.log.event(
                     t,
                     "reference_change",
@@ -174,42 +222,121 @@ class RunRecorder:
         for reflex in tick.reflexes:
             self.log.event(t, "reflex", str(reflex), "warning", reflex.as_dict())
 
-        obstacles = self.world.obstacles
+        ee_speed = float(np.linalg.norm(self.plant.last_ee_twist[:3]))
+        self.max_ee_speed = max(self.max_ee_speed, ee_speed)
+        joint_speed = float(np.abs(dq).max())
+        error_q = float(np.linalg.norm(tick.q_r - q))
+        error_qv = float(np.linalg.norm(tick.q_r - tick.q_v))
+        self.max_error["qr_q"] = max(self.max_error["qr_q"], error_q)
+        self.max_error["qr_qv"] = max(self.max_error["qr_qv"], error_qv)
+        delta_zero = self.delta <= 0.0
+        if delta_zero:
+            self.delta_zero_ticks += 1
+            self.max_speed_when_delta_zero = max(self.max_speed_when_delta_zero, ee_speed)
+
         clearances = {}
-        if obstacles:
-            points = self.world.robot.joint_points(q)
-            for obstacle in obstacles:
+        human_violated = False
+        if world.true_obstacles:
+            points = world.robot.joint_points(q)
+            for obstacle in world.true_obstacles:
                 value = float(obstacle.clearance(points))
                 clearances[obstacle.name] = value
                 if value < self.min_clearance[obstacle.name]:
                     self.min_clearance[obstacle.name] = value
                 if -value > self.obstacle_violation[obstacle.name]:
                     self.obstacle_violation[obstacle.name] = -value
+                if value < 0.0 and obstacle.name in self.human_names:
+                    human_violated = True
+        if human_violated:
+            self.human_violation_ticks += 1
+            self.human_violation_delta_zero_ticks += delta_zero
+            self.human_max_ee_speed = max(self.human_max_ee_speed, ee_speed)
+            self.human_ee_speed_sum += ee_speed
+            self.human_max_joint_speed = max(self.human_max_joint_speed, joint_speed)
+        for window in self.windows:
+            if window.start <= t <= window.stop:
+                window.max_error["qr_q"] = max(window.max_error["qr_q"], error_q)
+                window.max_error["qr_qv"] = max(window.max_error["qr_qv"], error_qv)
+                window.max_ee_speed = max(window.max_ee_speed, ee_speed)
+                for name, value in clearances.items():
+                    window.min_clearance[name] = min(window.min_clearance[name], value)
+
         if tick.k % self.clearance_every == 0:
-            mesh = self.mesh.measure(q) if self.mesh is not None else {}
-            for name, value in mesh.items():
-                self.min_mesh_clearance[name] = min(self.min_mesh_clearance[name], value)
-            self.log.clearance(
-                t,
-                obstacles={
-                    name: {"clearance": value, "mesh_clearance": mesh.get(name)} for name, value in clearances.items()
-                },
-                limits={
-                    "joint_position": float(np.minimum(q - self._q_min, self._q_max - q).min()),
-                    "joint_velocity": float((self._dq_max - np.abs(tick.dq)).min()),
-                    "torque": float((self._tau_max - np.abs(tick.tau_cmd)).min()),
-                },
-            )
+            self._log_clearances(tick, clearances)
             if self.progress is not None:
                 self.progress(t + self.plant.dt)
+
+    def _log_clearances(self, tick: ControlTick, clearances: dict[str, float]) -> None:
+        q = tick.q
+        mesh = self.mesh.measure(q) if self.mesh is not None else {}
+        for name, value in mesh.items():
+            self.min_mesh_clearance[name] = min(self.min_mesh_clearance[name], value)
+        entries = {name: {"clearance": value, "mesh_clearance": mesh.get(name)} for name, value in clearances.items()}
+        if self.world.perceived:
+            points = self.world.robot.joint_points(q)
+            for name, obstacle in self.world.perceived.items():
+                value = float(obstacle.clearance(points))
+                self.min_perceived_clearance[name] = min(self.min_perceived_clearance[name], value)
+                entries[name]["perceived_clearance"] = value
+        self.log.clearance(
+            tick.t,
+            obstacles=entries,
+            limits={
+                "joint_position": float(np.minimum(q - self._q_min, self._q_max - q).min()),
+                "joint_velocity": float((self._dq_max - np.abs(tick.dq)).min()),
+                "torque": float((self._tau_max - np.abs(tick.tau_cmd)).min()),
+            },
+        )
 
     # -- summary -------------------------------------------------------------------------
     def _final_clearance(self) -> dict[str, float]:
         """Segment-model clearance of each obstacle in the final state, m."""
-        if not self.world.obstacles:
+        if not self.world.true_obstacles:
             return {}
         points = self.world.robot.joint_points(self.plant.q)
-        return {o.name: float(o.clearance(points)) for o in self.world.obstacles}
+        return {o.name: float(o.clearance(points)) for o in self.world.true_obstacles}
+
+    def _human_summary(self) -> dict | None:
+        if not self.human_names:
+            return None
+        dt = self.plant.dt
+        ticks = self.human_violation_ticks
+        perceived = self.perceived_violation_ticks
+        return {
+            "violation_time_s": ticks * dt,
+            "delta_zero_fraction": self.human_violation_delta_zero_ticks / ticks if ticks else None,
+            "max_ee_speed": self.human_max_ee_speed if ticks else None,
+            "mean_ee_speed": self.human_ee_speed_sum / ticks if ticks else None,
+            "max_joint_speed": self.human_max_joint_speed if ticks else None,
+            "perceived_violation_ticks": perceived,
+            "delta_zero_fraction_perceived": self.perceived_violation_delta_zero / perceived if perceived else None,
+            "max_marker_speed": self._max_marker_speed(),
+        }
+
+    def _max_marker_speed(self) -> float:
+        """The fastest any tracked marker moved over the run (100 Hz differences), m/s."""
+        fastest = 0.0
+        for person in self.world.environment.people:
+            times = np.arange(0.0, self.plant.t, 0.01)
+            if times.size < 2:
+                continue
+            positions = person.trace.sample(times)
+            speeds = np.linalg.norm(np.diff(positions, axis=0), axis=2) / 0.01
+            finite = speeds[np.isfinite(speeds)]
+            if finite.size:
+                fastest = max(fastest, float(finite.max()))
+        return fastest
+
+    def _ik_summary(self) -> dict | None:
+        environment = self.world.environment
+        if environment is None or environment.target is None:
+            return None
+        errors = np.array(environment.ik_errors)
+        return {
+            "max_position_error": float(errors[:, 0].max()) if errors.size else None,
+            "max_rotation_error": float(errors[:, 1].max()) if errors.size else None,
+            "unreachable_events": environment.ik_unreachable,
+        }
 
     def summary(self, status: str, wall_time: float, error: str | None = None) -> dict:
         world, plant = self.world, self.plant
@@ -217,7 +344,7 @@ class RunRecorder:
         max_violation = {kind: plant.monitor.max_violation[kind] for kind in KINDS}
         for kind in OBSTACLE_KINDS:
             max_violation[kind] = max(
-                (self.obstacle_violation[o.name] for o in world.obstacles if o.kind == kind), default=0.0
+                (self.obstacle_violation[o.name] for o in world.true_obstacles if o.kind == kind), default=0.0
             )
         for name, value in self.obstacle_violation.items():
             max_violation[name] = value
@@ -235,17 +362,30 @@ class RunRecorder:
             "max_violation": max_violation,
             "min_clearance": {name: _finite(v) for name, v in self.min_clearance.items()},
             "min_mesh_clearance": {name: _finite(v) for name, v in self.min_mesh_clearance.items()},
+            "min_perceived_clearance": {name: _finite(v) for name, v in self.min_perceived_clearance.items()},
             "min_dsm": float(deltas.min()) if deltas.size else None,
             "dsm_zero_fraction": float(np.mean(deltas <= 0.0)) if deltas.size else None,
+            "delta_zero_time_s": self.delta_zero_ticks * plant.dt,
+            "max_speed_when_delta_zero": self.max_speed_when_delta_zero,
             "final_error": {
                 "qr_qv": float(np.linalg.norm(q_r - q_v)),
                 "qr_q": float(np.linalg.norm(q_r - plant.q)),
                 "qv_q": float(np.linalg.norm(q_v - plant.q)),
             },
+            "max_error": dict(self.max_error),
+            "max_ee_speed": self.max_ee_speed,
             "final_clearance": self._final_clearance(),
             "erg_compute_ms": _stats(compute),
             "reflexes": [reflex.as_dict() for reflex in plant.monitor.reflexes],
         }
+        human = self._human_summary()
+        if human is not None:
+            summary["human"] = human
+        ik = self._ik_summary()
+        if ik is not None:
+            summary["ik"] = ik
+        if self.windows:
+            summary["windows"] = [window.as_dict() for window in self.windows]
         if error is not None:
             summary["error"] = error
         summary["expectations"] = evaluate(self.scenario.expect, summary)
@@ -317,11 +457,13 @@ def run_scenario(
     plant = PyBulletPlant(
         world.description, world.limits, dt=world.control_period, q0=scenario.robot.q0, dq0=scenario.robot.dq0
     )
-    mesh = MeshClearance(world.description, world.obstacles) if world.obstacles else None
+    mesh = MeshClearance(world.description, world.true_obstacles) if world.true_obstacles else None
     log = RunLog(log_path, scenario.name, scenario.resolved_yaml(), scenario.source, versions())
     erg_every = round(scenario.rates.control / scenario.rates.erg)
     recorder = RunRecorder(scenario, world, plant, log, mesh, erg_every, progress)
-    loop = ClosedLoop(plant, world.controller, world.reference, world.governor, scenario.robot.halt_on_reflex)
+    loop = ClosedLoop(
+        plant, world.controller, world.reference, world.governor, scenario.robot.halt_on_reflex, world.environment
+    )
     error = None
     start = time.perf_counter()
     try:
@@ -339,7 +481,20 @@ def run_scenario(
         log.event(plant.t, "failed", error, "error")
     wall_time = time.perf_counter() - start
     try:
-        summary = recorder.summary(status, wall_time, error)
+        try:
+            summary = recorder.summary(status, wall_time, error)
+        except Exception as exc:  # never leave the log unfinished because a metric failed
+            status = "failed"
+            error = f"{error}; " if error else ""
+            error += f"summary: {type(exc).__name__}: {exc}"
+            summary = {
+                "scenario": scenario.name,
+                "status": status,
+                "sim_time_s": plant.t,
+                "error": error,
+                "expectations": [],
+                "reflexes": [],
+            }
         summary["log"] = log_path.name
         log.close(status, jsonable(summary))
         _write_json(summary_path, summary)

@@ -120,3 +120,24 @@ def test_console_script_exit_codes_and_clean_stdout(tmp_path):
     assert "pybullet build time" not in ok.stdout + ok.stderr
     bad = subprocess.run([ERGSIM, "validate", tmp_path / "nope.yaml"], capture_output=True, text=True)
     assert bad.returncode == 2 and "nope.yaml" in bad.stderr
+
+
+def test_bench_runs_the_moving_world(tmp_path):
+    """A pose reference moves q_r: the benchmark must drive it (and so run the safeguard)."""
+    from ergsim.bench import bench_scenario
+    from ergsim.scenario import load_scenario
+
+    text = f"""\
+name: moving
+duration: 0.6
+include: {CONFIGS}/erg_paper.yaml
+reference:
+  pose:
+    keyframes:
+      - {{t: 0.0, position: [0.31, 0.0, 0.59], rpy_deg: [180, 0, -45]}}
+      - {{t: 0.5, position: [0.40, 0.15, 0.45], rpy_deg: [180, 0, -45]}}
+"""
+    (tmp_path / "moving.yaml").write_text(text)
+    result = bench_scenario(load_scenario(tmp_path / "moving.yaml"))
+    assert len(result.predictions) == 60
+    assert result.predictions.max() >= 2  # steps were checked: q_r moved

@@ -137,6 +137,11 @@ CLEARANCE: dict[str, Any] = {
                         "description": "Least signed distance between the robot's collision meshes and the"
                         " obstacle's shape (PyBullet closest points), m; null when not computed or not finite.",
                     },
+                    "perceived_clearance": {
+                        "type": ["number", "null"],
+                        "description": "The segment-model clearance to the obstacle where perception places it"
+                        " (what the ERG sees), m; present for perceived (moving) obstacles only.",
+                    },
                 },
                 "required": ["clearance", "mesh_clearance"],
                 "additionalProperties": False,

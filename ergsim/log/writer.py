@@ -42,7 +42,7 @@ PARTIAL_SUFFIX = ".partial"
 _NS_PER_S = 1_000_000_000
 _MAX_T = 1.8e10  # s; keeps log_time (ns) well inside uint64
 _ENCODE = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode
-_CLEARANCE_KEYS = frozenset(("clearance", "mesh_clearance"))
+_CLEARANCE_KEYS = frozenset(("clearance", "mesh_clearance", "perceived_clearance"))
 _RESERVED_SCENARIO_KEYS = frozenset(("name", "yaml"))
 
 
@@ -272,7 +272,8 @@ class RunLog:
 
         Args:
             obstacles: per obstacle name, ``clearance`` and ``mesh_clearance`` (m; None when not
-                computed; a missing key counts as None).
+                computed; a missing key counts as None) and, for perceived obstacles,
+                ``perceived_clearance`` (m).
             limits: per limit name, its margin in the limit's own units.
         """
         t, ns, stamp = self._time(t)
@@ -281,12 +282,16 @@ class RunLog:
             if values.keys() - _CLEARANCE_KEYS:
                 unknown = ", ".join(sorted(map(str, values.keys() - _CLEARANCE_KEYS)))
                 raise ParameterError(
-                    f"obstacles.{name}", f"unknown keys {unknown} (expected clearance, mesh_clearance)"
+                    f"obstacles.{name}",
+                    f"unknown keys {unknown} (expected clearance, mesh_clearance, perceived_clearance)",
                 )
-            by_obstacle[str(name)] = {
+            entry = {
                 "clearance": _optional_float(values.get("clearance")),
                 "mesh_clearance": _optional_float(values.get("mesh_clearance")),
             }
+            if "perceived_clearance" in values:
+                entry["perceived_clearance"] = _optional_float(values["perceived_clearance"])
+            by_obstacle[str(name)] = entry
         self._write(
             self._clearance_id,
             ns,

@@ -1,7 +1,8 @@
 """The multi-rate closed loop: PD+g and the plant at the control rate, the ERG at its rate.
 
 One control tick at t_k = k / f_control:
-    1. read the plant's state (q, q̇);
+    1. read the plant's state (q, q̇); update the environment (moving obstacles, perception,
+       IK), if any;
     2. on ERG ticks (every f_control / f_erg control ticks) update q_v from q_r(t_k);
        without an ERG, q_v = q_r(t_k);
     3. τ = PD+g(q, q̇, q_v), eq. (9);
@@ -41,6 +42,13 @@ class ControlTick:
     reflexes: list[Reflex] = field(default_factory=list)
 
 
+class Environment(Protocol):
+    """What moves around the robot (people, perception, pose references): updated at the
+    start of every control tick, before the ERG."""
+
+    def update(self, k: int, t: float) -> None: ...
+
+
 class Observer(Protocol):
     def on_control(self, tick: ControlTick) -> None: ...
     def on_erg(self, t: float, step: GovernorStep) -> None: ...
@@ -55,6 +63,7 @@ class ClosedLoop:
         reference: q_r(t), rad.
         governor: the ERG, or ``None`` to feed q_r straight to PD+g.
         halt_on_reflex: stop at the first reflex, as the real robot does.
+        environment: updated at the start of every tick (moving obstacles, perception, IK).
     """
 
     def __init__(
@@ -64,8 +73,10 @@ class ClosedLoop:
         reference: Callable[[float], np.ndarray],
         governor: Governor | None = None,
         halt_on_reflex: bool = False,
+        environment: Environment | None = None,
     ) -> None:
         self.plant = plant
+        self.environment = environment
         self.controller = controller
         self.reference = reference
         self.governor = governor
@@ -98,6 +109,8 @@ class ClosedLoop:
             k = self.k
             t = k * plant.dt
             q, dq = plant.q, plant.dq
+            if self.environment is not None:
+                self.environment.update(k, t)
             q_r = self.reference(t)
             if governor is None:
                 q_v = q_r

@@ -89,6 +89,7 @@ class PyBulletPlant:
             pybullet.resetJointState(self.body, index, float(qi), float(dqi), physicsClientId=self.client)
         self.t = float(t)
         self._read_state()
+        self.last_ee_twist = self.ee_twist()
 
     def _read_state(self) -> None:
         states = pybullet.getJointStates(self.body, self.joint_indices, physicsClientId=self.client)
@@ -96,7 +97,8 @@ class PyBulletPlant:
         self.dq = np.array([s[1] for s in states])
 
     def ee_twist(self) -> np.ndarray:
-        """The true end-effector twist [ṗ_e, ω_e] in the base frame, m/s and rad/s."""
+        """The true end-effector twist [ṗ_e, ω_e] in the base frame, m/s and rad/s (also kept,
+        as of the start of the last step, in ``last_ee_twist``)."""
         state = pybullet.getLinkState(
             self.body, self.ee_link, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=self.client
         )
@@ -118,7 +120,8 @@ class PyBulletPlant:
         applied torque and the reflexes that started at this step.
         """
         tau_cmd = np.asarray(tau_cmd, dtype=float)
-        reflexes = self.monitor.check(self.t, self.q, self.dq, tau_cmd, self.ee_twist())
+        self.last_ee_twist = self.ee_twist()
+        reflexes = self.monitor.check(self.t, self.q, self.dq, tau_cmd, self.last_ee_twist)
         tau = np.clip(tau_cmd, -self.limits.tau_max, self.limits.tau_max)
         if not np.all(np.isfinite(tau)):
             raise FloatingPointError(f"non-finite torque command at t={self.t:.3f} s: {tau_cmd}")

@@ -1,0 +1,250 @@
+"""The moving world around the robot: people, their perception, and pose references.
+
+Each control tick, :meth:`Environment.update` moves the **true** body-part obstacles to where
+the trace says the person is (the ground truth that clearances and violations are measured
+on). At the perception rate it also takes a perception sample (latency, noise, dropouts),
+holds occluded markers (:class:`ergsim.human.MarkerTracker`), and moves the **perceived**
+obstacles — the only ones the ERG sees. A pose reference (keyframes, or a plate perceived the
+same way) is turned into q_r by IK at the perception rate, warm-started from the previous q_r.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ergsim.erg.constraints import CylinderConstraint, ObstacleConstraint, SphereConstraint
+from ergsim.human import HeadPart, LowerArmPart, MarkerTracker, UpperArmPart, part_geometry
+from ergsim.ik import IKSolver
+from ergsim.pose import PoseKeyframes, plate_pose
+from ergsim.robot.model import RobotModel
+from ergsim.scenario import HumanPartSpec, HumanSpec, PerceptionSpec, PoseReferenceSpec
+from ergsim.sim.perception import Perception
+
+#: Where an obstacle whose markers have never been seen is kept, m (out of every influence margin).
+FAR_AWAY = np.array([1.0e3, 1.0e3, 1.0e3])
+#: IK iterations for the very first reference, from the initial configuration.
+INITIAL_IK_ITERATIONS = 300
+
+
+@dataclass
+class EnvironmentEvent:
+    """Something the log's /events should show: ``kind`` (marker_lost, marker_found,
+    perception_dropout, ik_unreachable, ik_reachable), a message, structured data."""
+
+    t: float
+    kind: str
+    message: str
+    level: str = "info"
+    data: dict = field(default_factory=dict)
+
+
+def _part(spec: HumanPartSpec):
+    if spec.part == "head":
+        return HeadPart(spec.name, spec.markers[0], spec.radius)
+    if spec.part == "upper_arm":
+        return UpperArmPart(spec.name, spec.markers[0], spec.markers[1], spec.radius)
+    return LowerArmPart(spec.name, spec.markers[0], spec.markers[1], spec.wrist_shift, spec.radius)
+
+
+def _constraint(spec: HumanPartSpec) -> ObstacleConstraint:
+    common = {"kappa": spec.kappa, "delta": spec.delta, "zeta": spec.zeta, "eta": spec.eta, "dsm": spec.dsm}
+    if spec.part == "head":
+        return SphereConstraint(spec.name, FAR_AWAY, spec.radius, **common)
+    return CylinderConstraint(spec.name, FAR_AWAY, FAR_AWAY + [0.0, 0.0, 0.1], spec.radius, **common)
+
+
+def _move(obstacle: ObstacleConstraint, geometry) -> None:
+    if geometry.kind == "sphere":
+        obstacle.move(geometry.center)
+    else:
+        obstacle.move(geometry.start, geometry.end)
+
+
+class Person:
+    """One person: a true and a perceived obstacle per body part."""
+
+    def __init__(self, spec: HumanSpec, perception: PerceptionSpec, rng: np.random.Generator) -> None:
+        self.name = spec.name
+        self.trace = spec.trace.load()
+        self.parts = [_part(part) for part in spec.parts]
+        self.true = [_constraint(part) for part in spec.parts]
+        self.perceived = [_constraint(part) for part in spec.parts]
+        self.perception = Perception(self.trace, perception.latency, perception.noise_std, perception.dropout, rng)
+        self.tracker = MarkerTracker(self.trace.markers, spec.trace.max_gap)
+        self._last_truth = np.full((len(self.trace.markers), 3), np.nan)
+
+    def _positions(self, markers: np.ndarray) -> dict[str, np.ndarray]:
+        return dict(zip(self.trace.markers, markers, strict=True))
+
+    def update_truth(self, t: float) -> None:
+        """Move the true obstacles to the trace at ``t`` (occluded samples hold their last value)."""
+        now = self.trace.position(t)
+        seen = np.isfinite(now).all(axis=1)
+        self._last_truth[seen] = now[seen]
+        positions = self._positions(self._last_truth)
+        for part, obstacle in zip(self.parts, self.true, strict=True):
+            geometry = part_geometry(part, positions)
+            if geometry is not None:
+                _move(obstacle, geometry)
+
+    def perceive(self, t: float, events: list[EnvironmentEvent]) -> None:
+        """Take a perception sample at ``t`` and move the perceived obstacles."""
+        observed = self.perception.sample(t)
+        if observed is None:
+            events.append(EnvironmentEvent(t, "perception_dropout", f"{self.name}: perception sample lost", "debug"))
+            return
+        held = self.tracker.update(t, observed)
+        for event in self.tracker.drain_events():
+            kind = f"marker_{event.kind}"
+            level = "warning" if event.kind == "lost" else "info"
+            message = f"{self.name}: marker {event.marker} {event.kind}"
+            events.append(EnvironmentEvent(event.t, kind, message, level, {"human": self.name, "marker": event.marker}))
+        positions = self._positions(held)
+        for part, obstacle in zip(self.parts, self.perceived, strict=True):
+            geometry = part_geometry(part, positions)
+            if geometry is not None:
+                _move(obstacle, geometry)
+
+
+class PoseTarget:
+    """Where the end effector should be: pose keyframes, or a perceived plate."""
+
+    def __init__(self, spec: PoseReferenceSpec, perception: PerceptionSpec, rng: np.random.Generator) -> None:
+        self.keyframes = None
+        self.plate = None
+        if spec.keyframes is not None:
+            frames = spec.keyframes
+            self.keyframes = PoseKeyframes(
+                [k.t for k in frames], [k.position for k in frames], [k.rotation for k in frames]
+            )
+        else:
+            plate = spec.plate
+            trace = plate.trace.load()
+            self.plate = plate
+            self.trace = trace
+            self.indices = [trace.index(name) for name in plate.markers]
+            self.perception = Perception(trace, perception.latency, perception.noise_std, perception.dropout, rng)
+            self.tracker = MarkerTracker(trace.markers, plate.trace.max_gap)
+        self.pose: np.ndarray | None = None
+
+    def true_pose(self, t: float) -> np.ndarray | None:
+        """The target without perception (for the log and the first IK), 4×4."""
+        if self.keyframes is not None:
+            return self.keyframes.pose(t)
+        points = self.trace.position(t)[self.indices]
+        if not np.isfinite(points).all():
+            return None
+        return plate_pose(points, self.plate.offset, self.plate.up)
+
+    def perceive(self, t: float, events: list[EnvironmentEvent]) -> np.ndarray | None:
+        """The target as the system sees it at ``t``; None while it cannot be seen."""
+        if self.keyframes is not None:
+            self.pose = self.keyframes.pose(t)
+            return self.pose
+        observed = self.perception.sample(t)
+        if observed is None:
+            events.append(EnvironmentEvent(t, "perception_dropout", "plate: perception sample lost", "debug"))
+            return self.pose
+        held = self.tracker.update(t, observed)
+        for event in self.tracker.drain_events():
+            level = "warning" if event.kind == "lost" else "info"
+            events.append(
+                EnvironmentEvent(event.t, f"marker_{event.kind}", f"plate: marker {event.marker} {event.kind}", level)
+            )
+        points = held[self.indices]
+        if np.isfinite(points).all():
+            self.pose = plate_pose(points, self.plate.offset, self.plate.up)
+        return self.pose
+
+
+class Environment:
+    """People, perception and the pose reference of one run.
+
+    Args:
+        humans, perception, pose: the scenario's sections.
+        robot, q_min, q_max, q0: for the IK (joint range in rad, initial configuration).
+        control_period: s; perception_every: control ticks per perception sample.
+        seed: the scenario's seed (the only randomness).
+    """
+
+    def __init__(
+        self,
+        humans: tuple[HumanSpec, ...],
+        perception: PerceptionSpec,
+        pose: PoseReferenceSpec | None,
+        robot: RobotModel,
+        q_min: np.ndarray,
+        q_max: np.ndarray,
+        q0: np.ndarray,
+        perception_every: int,
+        seed: int,
+    ) -> None:
+        rng = np.random.default_rng(seed)
+        self.people = [Person(spec, perception, rng) for spec in humans]
+        self.perception_every = perception_every
+        self.events: list[EnvironmentEvent] = []
+        self.target = PoseTarget(pose, perception, rng) if pose is not None else None
+        self.q_r = np.array(q0, dtype=float)
+        self.ik_errors: list[tuple[float, float]] = []
+        self.ik_unreachable = 0
+        self._ik_failing = False
+        if self.target is not None:
+            self.solver = IKSolver(robot, q_min, q_max, iterations=pose.ik_iterations, damping=pose.ik_damping)
+            first = self.target.true_pose(0.0)
+            if first is not None:
+                self._solve(0.0, first, INITIAL_IK_ITERATIONS)
+        for person in self.people:
+            person.update_truth(0.0)
+
+    @property
+    def true_obstacles(self) -> list[ObstacleConstraint]:
+        """Body parts where the people really are (for clearances and violations)."""
+        return [o for person in self.people for o in person.true]
+
+    @property
+    def perceived_obstacles(self) -> list[ObstacleConstraint]:
+        """Body parts where the ERG believes they are."""
+        return [o for person in self.people for o in person.perceived]
+
+    def reference(self, t: float) -> np.ndarray:
+        """q_r(t), rad: the latest IK solution (held between perception samples)."""
+        return self.q_r
+
+    def update(self, k: int, t: float) -> None:
+        """Control tick ``k`` at time ``t``: truth every tick, perception and IK at their rate."""
+        for person in self.people:
+            person.update_truth(t)
+        if k % self.perception_every:
+            return
+        for person in self.people:
+            person.perceive(t, self.events)
+        if self.target is not None:
+            pose = self.target.perceive(t, self.events)
+            if pose is not None:
+                self._solve(t, pose, None)
+
+    def _solve(self, t: float, pose: np.ndarray, iterations: int | None) -> None:
+        result = self.solver.solve(pose, self.q_r, iterations)
+        self.q_r = result.q
+        self.ik_errors.append((result.position_error, result.rotation_error))
+        if not result.converged and not self._ik_failing:
+            self.ik_unreachable += 1
+            self.events.append(
+                EnvironmentEvent(
+                    t,
+                    "ik_unreachable",
+                    f"IK: target not reached ({result.position_error * 1e3:.1f} mm, "
+                    f"{np.degrees(result.rotation_error):.2f} deg off); closest solution used",
+                    "warning",
+                    {"position_error": result.position_error, "rotation_error": result.rotation_error},
+                )
+            )
+        elif result.converged and self._ik_failing:
+            self.events.append(EnvironmentEvent(t, "ik_reachable", "IK: target reached again"))
+        self._ik_failing = not result.converged
+
+    def drain_events(self) -> list[EnvironmentEvent]:
+        events, self.events = self.events, []
+        return events
