@@ -18,6 +18,11 @@ def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("...i,...i->...", u, v)
 
 
+def _unit_interval(x: np.ndarray) -> np.ndarray:
+    """x clamped to [0, 1] (np.clip's dispatch costs more than the arithmetic here)."""
+    return np.minimum(np.maximum(x, 0.0), 1.0)
+
+
 def point_segment(start: np.ndarray, end: np.ndarray, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The point of segment [start, end] closest to ``point``, eqs. (44)-(47).
 
@@ -31,7 +36,7 @@ def point_segment(start: np.ndarray, end: np.ndarray, point: np.ndarray) -> tupl
     length_sq = _dot(direction, direction)
     degenerate = length_sq <= DEGENERATE_SQ
     safe = np.where(degenerate, 1.0, length_sq)
-    lam = np.where(degenerate, 0.0, np.clip(_dot(direction, point - start) / safe, 0.0, 1.0))
+    lam = np.where(degenerate, 0.0, _unit_interval(_dot(direction, point - start) / safe))
     return lam, start + lam[..., None] * direction
 
 
@@ -68,19 +73,19 @@ def segment_segment(
 
     denom = aa * bb - ab * ab
     skew = denom > 1e-12 * np.maximum(aa * bb, DEGENERATE_SQ)
-    lam = np.where(skew, np.clip((ab * br - ar * bb) / np.where(skew, denom, 1.0), 0.0, 1.0), 0.0)
+    lam = np.where(skew, _unit_interval((ab * br - ar * bb) / np.where(skew, denom, 1.0)), 0.0)
     mu = (ab * lam + br) / safe_bb
     # Re-project onto p where μ left [0, 1].
     below = mu < 0.0
     above = mu > 1.0
-    lam = np.where(below, np.clip(-ar / safe_aa, 0.0, 1.0), lam)
-    lam = np.where(above, np.clip((ab - ar) / safe_aa, 0.0, 1.0), lam)
-    mu = np.clip(mu, 0.0, 1.0)
+    lam = np.where(below, _unit_interval(-ar / safe_aa), lam)
+    lam = np.where(above, _unit_interval((ab - ar) / safe_aa), lam)
+    mu = _unit_interval(mu)
 
     # Degenerate segments: a point against a segment, or two points.
-    lam = np.where(b_point, np.clip(-ar / safe_aa, 0.0, 1.0), lam)
+    lam = np.where(b_point, _unit_interval(-ar / safe_aa), lam)
     mu = np.where(b_point, 0.0, mu)
-    mu = np.where(a_point, np.clip(br / safe_bb, 0.0, 1.0), mu)
+    mu = np.where(a_point, _unit_interval(br / safe_bb), mu)
     lam = np.where(a_point, 0.0, lam)
     mu = np.where(a_point & b_point, 0.0, mu)
 

@@ -164,10 +164,10 @@ class Governor:
         predictions = 1
         if delta > 0.0:
             step = self._full_step(q_r, delta, rho_att, rho_rep)
-            if self.update_mode == "literal":
+            if self.update_mode == "literal" or not np.any(step):  # (a zero step needs no check)
                 fraction = 1.0
             else:
-                fraction, extra = self._safeguard(q, dq, config, step)
+                fraction, extra = self._safeguard(q, dq, q_r, config, step)
                 predictions += extra
             if fraction > 0.0:
                 self.q_v = self.q_v + fraction * step
@@ -191,6 +191,11 @@ class Governor:
             prediction=prediction,
         )
 
+    def _field_points_on(self, config, q_r: np.ndarray, step: np.ndarray) -> bool:
+        """ρ(q_v⁺)·step ≥ 0: the navigation field at the candidate does not point back."""
+        rho_att, rho_rep = self.navigation(config, q_r)
+        return float((rho_att + rho_rep) @ step) >= 0.0
+
     def _full_step(self, q_r: np.ndarray, delta: float, rho_att: np.ndarray, rho_rep: np.ndarray) -> np.ndarray:
         """T_s Δ ρ, with the attraction part capped at q_r − q_v so q_v never passes q_r."""
         error = q_r - self.q_v
@@ -199,8 +204,20 @@ class Governor:
         attraction_step = error * min(1.0, reach / max(distance, self.navigation.eta)) if distance > 0 else 0.0 * error
         return attraction_step + reach * rho_rep
 
-    def _safeguard(self, q: np.ndarray, dq: np.ndarray, config, step: np.ndarray) -> tuple[float, int]:
-        """Largest fraction in {1, ½, ¼, …} of ``step`` that keeps q_v admissible; (0, n) if none."""
+    def _safeguard(self, q: np.ndarray, dq: np.ndarray, q_r: np.ndarray, config, step: np.ndarray) -> tuple[float, int]:
+        """Largest fraction in {1, ½, ¼, …} of ``step`` that keeps q_v admissible; (0, n) if none.
+
+        A candidate q_v⁺ = q_v + s·step is accepted when, in this order (cheapest first):
+
+        1. every DSM constraint is steady-state admissible at q_v⁺ with its δ (or no less
+           admissible than at q_v);
+        2. the navigation field at q_v⁺ still points along the step, ρ(q_v⁺)·step ≥ 0: the
+           step has not passed a point where the field turns back. The continuous flow
+           q̇_v = ρΔ never crosses such a point; a finite step that does makes q_v chatter
+           around the field's equilibrium between attraction and repulsion (seen with a
+           person's arm between the robot and its reference, at 0.4 rad per 10 ms tick);
+        3. Δ(q, q̇, q_v⁺) > 0, predicted at ``safeguard_dt`` from the current state.
+        """
         constraints = self.dsm_constraints
         current = [c.steady_state_margin(config) for c in constraints]
         fraction = 1.0
@@ -211,7 +228,7 @@ class Governor:
             if all(
                 (margin := c.steady_state_margin(candidate_config)) >= 0.0 or margin >= now
                 for c, now in zip(constraints, current, strict=True)
-            ):
+            ) and self._field_points_on(candidate_config, q_r, step):
                 predictions += 1
                 delta, _ = self.dsm(self.safeguard_predictor.predict(q, dq, candidate))
                 if delta > 0.0:

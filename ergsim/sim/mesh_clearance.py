@@ -63,11 +63,11 @@ class MeshClearance:
             )
             position = (obstacle.offset * obstacle.normal).tolist()
             orientation = [0.0, 0.0, 0.0, 1.0]
-            key = ("wall", tuple(obstacle.normal), obstacle.offset)
+            key = self._key(obstacle)
         elif isinstance(obstacle, SphereConstraint):
             shape = pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=obstacle.radius, physicsClientId=c)
             position, orientation = obstacle.center.tolist(), [0.0, 0.0, 0.0, 1.0]
-            key = ("sphere", obstacle.radius)
+            key = self._key(obstacle)
         elif isinstance(obstacle, CylinderConstraint):
             axis = obstacle.end - obstacle.start
             length = float(np.linalg.norm(axis))
@@ -80,7 +80,7 @@ class MeshClearance:
                 )
                 orientation = _quaternion_from_z(axis / length)
             position = (0.5 * (obstacle.start + obstacle.end)).tolist()
-            key = ("cylinder", obstacle.radius, length)
+            key = self._key(obstacle)
         else:
             raise TypeError(f"no mesh shape for {type(obstacle).__name__}")
         body = pybullet.createMultiBody(
@@ -93,14 +93,18 @@ class MeshClearance:
         self.bodies[obstacle.name] = body
         self._shapes[obstacle.name] = key
 
+    @staticmethod
+    def _key(obstacle: ObstacleConstraint) -> tuple:
+        """What a shape is made of (to 1 µm): a change means rebuilding the body, not moving it."""
+        if isinstance(obstacle, WallConstraint):
+            return ("wall", *np.round(obstacle.normal, 9), round(obstacle.offset, 6))
+        if isinstance(obstacle, SphereConstraint):
+            return ("sphere", round(obstacle.radius, 6))
+        return ("cylinder", round(obstacle.radius, 6), round(float(np.linalg.norm(obstacle.end - obstacle.start)), 6))
+
     def _sync(self, obstacle: ObstacleConstraint) -> None:
         """Follow an obstacle that moved (or changed size) since it was added."""
-        if isinstance(obstacle, WallConstraint):
-            key = ("wall", tuple(obstacle.normal), obstacle.offset)
-        elif isinstance(obstacle, SphereConstraint):
-            key = ("sphere", obstacle.radius)
-        else:
-            key = ("cylinder", obstacle.radius, float(np.linalg.norm(obstacle.end - obstacle.start)))
+        key = self._key(obstacle)
         if key != self._shapes[obstacle.name]:
             pybullet.removeBody(self.bodies.pop(obstacle.name), physicsClientId=self.client)
             self._add(obstacle)

@@ -187,3 +187,25 @@ def test_delta_is_zero_whenever_any_constraint_is_crossed(robot, limits, name):
     assert delta == 0.0
     assert terms[name] < 0
     assert all(value > 0 for key, value in terms.items() if key != name)
+
+
+def test_safeguard_does_not_chatter_where_attraction_and_repulsion_balance(robot, limits):
+    """q_r puts the hand inside a sphere: q_v must settle where the field balances. The
+    literal law steps past the balance point and back (chatter); the safeguarded one does not."""
+    target = Q0.copy()
+    target[1] += 0.4
+    hand = robot.joint_points(target)[7]
+    reversals = {}
+    for update in ("literal", "safeguarded"):
+        sphere = SphereConstraint("ball", hand, 0.1, 150, 0.01, 0.4)
+        governor = make_governor(robot, limits, update=update, extra=[sphere])
+        q, steps = Q0, []
+        for _ in range(80):
+            step = governor.update(q, np.zeros(7), target)  # an ideal tracker: q = q_v
+            steps.append(step.q_v - q)
+            q = step.q_v
+        moving = [s for s in steps if np.linalg.norm(s) > 1e-9]
+        reversals[update] = sum(float(a @ b) < 0 for a, b in zip(moving[:-1], moving[1:], strict=True))
+        assert sphere.clearance(robot.joint_points(q)) > 0.2
+    assert reversals["literal"] > 20
+    assert reversals["safeguarded"] == 0
