@@ -169,6 +169,8 @@ class RunRecorder:
         self.human_max_joint_speed = 0.0
         self.perceived_violation_ticks = 0
         self.perceived_violation_delta_zero = 0
+        self.episodes: list[dict] = []  # contiguous stretches of a violated human constraint
+        self._episode: dict | None = None
         self._previous_q_r: np.ndarray | None = None
         self._delta_was_zero = False
 
@@ -235,7 +237,7 @@ class RunRecorder:
             self.max_speed_when_delta_zero = max(self.max_speed_when_delta_zero, ee_speed)
 
         clearances = {}
-        human_violated = False
+        violated: list[tuple[str, float]] = []
         if world.true_obstacles:
             points = world.robot.joint_points(q)
             for obstacle in world.true_obstacles:
@@ -246,8 +248,9 @@ class RunRecorder:
                 if -value > self.obstacle_violation[obstacle.name]:
                     self.obstacle_violation[obstacle.name] = -value
                 if value < 0.0 and obstacle.name in self.human_names:
-                    human_violated = True
-        if human_violated:
+                    violated.append((obstacle.name, -value))
+        self._track_episode(t, violated, ee_speed, delta_zero)
+        if violated:
             self.human_violation_ticks += 1
             self.human_violation_delta_zero_ticks += delta_zero
             self.human_max_ee_speed = max(self.human_max_ee_speed, ee_speed)
@@ -265,6 +268,39 @@ class RunRecorder:
             self._log_clearances(tick, clearances)
             if self.progress is not None:
                 self.progress(t + self.plant.dt)
+
+    def _track_episode(self, t: float, violated: list[tuple[str, float]], ee_speed: float, delta_zero: bool) -> None:
+        """One entry per contiguous stretch of time with a human constraint violated (truth)."""
+        episode = self._episode
+        if violated:
+            if episode is None:
+                episode = self._episode = {
+                    "start": t,
+                    "end": t,
+                    "obstacles": [],
+                    "max_depth": 0.0,
+                    "ee_speed_at_start": ee_speed,
+                    "max_ee_speed": 0.0,
+                    "_ticks": 0,
+                    "_zero": 0,
+                }
+            episode["end"] = t
+            for name, depth in violated:
+                if name not in episode["obstacles"]:
+                    episode["obstacles"].append(name)
+                episode["max_depth"] = max(episode["max_depth"], depth)
+            episode["max_ee_speed"] = max(episode["max_ee_speed"], ee_speed)
+            episode["_ticks"] += 1
+            episode["_zero"] += delta_zero
+        elif episode is not None:
+            self._close_episode()
+
+    def _close_episode(self) -> None:
+        episode = self._episode
+        ticks, zero = episode.pop("_ticks"), episode.pop("_zero")
+        episode["delta_zero_fraction"] = zero / ticks
+        self.episodes.append(episode)
+        self._episode = None
 
     def _log_clearances(self, tick: ControlTick, clearances: dict[str, float]) -> None:
         q = tick.q
@@ -301,6 +337,8 @@ class RunRecorder:
             return None
         dt = self.plant.dt
         ticks = self.human_violation_ticks
+        if self._episode is not None:
+            self._close_episode()
         perceived = self.perceived_violation_ticks
         return {
             "violation_time_s": ticks * dt,
@@ -311,6 +349,7 @@ class RunRecorder:
             "perceived_violation_ticks": perceived,
             "delta_zero_fraction_perceived": self.perceived_violation_delta_zero / perceived if perceived else None,
             "max_marker_speed": self._max_marker_speed(),
+            "episodes": self.episodes,
         }
 
     def _max_marker_speed(self) -> float:

@@ -107,3 +107,18 @@ humans:
     assert result.exit_code == 2
     assert "op.csv" in result.output and "marker 'cap'" in result.output and "CAP" in result.output
     assert not (tmp_path / "out").exists()
+
+
+def test_each_violation_episode_is_reported(human_run):
+    _, result = human_run
+    episodes = result.summary["human"]["episodes"]
+    assert episodes, "the fast reach should hit the robot at least once"
+    total = 0.0
+    for episode in episodes:
+        assert episode["end"] >= episode["start"]
+        assert episode["obstacles"] and set(episode["obstacles"]) <= {"op_head", "op_upper_arm", "op_lower_arm"}
+        assert 0.0 < episode["max_depth"] <= result.summary["max_violation"]["cylinder"] + 1e-12
+        assert episode["max_ee_speed"] >= episode["ee_speed_at_start"] >= 0.0
+        assert 0.0 <= episode["delta_zero_fraction"] <= 1.0
+        total += episode["end"] - episode["start"] + 0.001
+    assert total == pytest.approx(result.summary["human"]["violation_time_s"])

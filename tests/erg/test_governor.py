@@ -1,5 +1,7 @@
 """The governor: eq. (12) in discrete time, literal and safeguarded."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -205,7 +207,7 @@ def test_safeguard_does_not_chatter_where_attraction_and_repulsion_balance(robot
             steps.append(step.q_v - q)
             q = step.q_v
         moving = [s for s in steps if np.linalg.norm(s) > 1e-9]
-        reversals[update] = sum(float(a @ b) < 0 for a, b in zip(moving[:-1], moving[1:], strict=True))
+        reversals[update] = sum(float(a @ b) < 0 for a, b in itertools.pairwise(moving))
         assert sphere.clearance(robot.joint_points(q)) > 0.2
     assert reversals["literal"] > 20
     assert reversals["safeguarded"] == 0
