@@ -32,6 +32,7 @@ from ergsim.erg.governor import GovernorStep
 from ergsim.errors import ErgsimError
 from ergsim.expectations import evaluate
 from ergsim.log import RunLog, jsonable
+from ergsim.log.scene import frame_transforms, link_placements, scene_update
 from ergsim.scenario import Scenario
 from ergsim.sim.loop import ClosedLoop, ControlTick
 from ergsim.sim.mesh_clearance import MeshClearance
@@ -39,6 +40,8 @@ from ergsim.sim.plant import PyBulletPlant
 from ergsim.sim.reflexes import KINDS
 
 MARKER = ".ergsim-run"
+#: Rate of the Foxglove 3-D channels /scene and /tf, Hz.
+SCENE_RATE = 20.0
 OBSTACLE_KINDS = ("wall", "sphere", "cylinder")
 
 
@@ -140,6 +143,7 @@ class RunRecorder:
         self.log = log
         self.mesh = mesh
         self.clearance_every = clearance_every
+        self.scene_every = max(1, round(1.0 / (SCENE_RATE * plant.dt)))
         self.progress = progress
         limits = world.limits
         self._tau_max, self._q_min, self._q_max, self._dq_max = (
@@ -266,6 +270,8 @@ class RunRecorder:
 
         if tick.k % self.clearance_every == 0:
             self._log_clearances(tick, clearances)
+        if tick.k % self.scene_every == 0:
+            self._log_scene(t, q)
             if self.progress is not None:
                 self.progress(t + self.plant.dt)
 
@@ -301,6 +307,13 @@ class RunRecorder:
         episode["delta_zero_fraction"] = zero / ticks
         self.episodes.append(episode)
         self._episode = None
+
+    def _log_scene(self, t: float, q: np.ndarray) -> None:
+        """/tf (the link frames) and /scene (link capsules, the true obstacles, the magenta
+        shortest-distance lines) in the pose of the true state, for Foxglove's 3-D panel."""
+        robot = self.world.robot
+        self.log.transforms(t, frame_transforms(t, link_placements(robot, q)))
+        self.log.scene(t, scene_update(t, robot.joint_points(q), self.world.true_obstacles))
 
     def _log_clearances(self, tick: ControlTick, clearances: dict[str, float]) -> None:
         q = tick.q
@@ -497,7 +510,16 @@ def run_scenario(
         world.description, world.limits, dt=world.control_period, q0=scenario.robot.q0, dq0=scenario.robot.dq0
     )
     mesh = MeshClearance(world.description, world.true_obstacles) if world.true_obstacles else None
-    log = RunLog(log_path, scenario.name, scenario.resolved_yaml(), scenario.source, versions())
+    log = RunLog(
+        log_path,
+        scenario.name,
+        scenario.resolved_yaml(),
+        scenario.source,
+        versions(),
+        constraint_names=[c.name for c in world.governor.dsm_constraints] if world.governor is not None else (),
+        obstacle_names=[o.name for o in world.true_obstacles],
+        perceived_names=list(world.perceived),
+    )
     erg_every = round(scenario.rates.control / scenario.rates.erg)
     recorder = RunRecorder(scenario, world, plant, log, mesh, erg_every, progress)
     loop = ClosedLoop(

@@ -3,6 +3,7 @@
 import json
 import os
 import signal
+from pathlib import Path
 
 import jsonschema
 import numpy as np
@@ -77,6 +78,7 @@ def test_every_message_of_a_real_log_validates_against_its_schema(finished):
     assert counts["/robot/joint_state"] == 400  # 1 kHz
     assert counts["/erg/state"] == counts["/constraints/clearance"] == 40  # 100 Hz
     assert counts["/events"] >= 1  # the reference change at 0.1 s
+    assert counts["/scene"] == counts["/tf"] == 8  # 20 Hz for Foxglove's 3-D panel
     for topic, messages in contents.messages.items():
         validator = jsonschema.Draft202012Validator(contents.schemas[topic])
         for message in messages:
@@ -154,3 +156,22 @@ def test_an_exception_in_the_loop_gives_a_failed_run_with_its_log(tmp_path):
     contents = read_log(result.log)
     assert contents.status == "failed"
     assert np.isclose(contents.messages["/robot/joint_state"][-1]["t"], 0.2, atol=0.011)
+
+
+FOXGLOVE = Path(__file__).resolve().parents[1].parent / "shared" / "foxglove-schemas"
+
+
+@pytest.mark.skipif(not FOXGLOVE.is_dir(), reason=f"Foxglove's published schemas are not at {FOXGLOVE}")
+def test_scene_and_tf_of_a_real_run_validate_against_foxglove_schemas(finished):
+    contents = read_log(finished.log)
+    for topic, name in (("/scene", "SceneUpdate"), ("/tf", "FrameTransforms"), ("/events", "Log")):
+        validator = jsonschema.Draft202012Validator(json.loads((FOXGLOVE / f"{name}.json").read_text()))
+        for message in contents.messages[topic]:
+            validator.validate(message)
+    scene = contents.messages["/scene"][-1]
+    ids = {entity["id"] for entity in scene["entities"]}
+    assert {"robot", "wall", "ball", "distances"} <= ids
+    distances = next(e for e in scene["entities"] if e["id"] == "distances")
+    assert len(distances["lines"][0]["points"]) == 4  # one magenta segment per obstacle
+    frames = {t["child_frame_id"] for t in contents.messages["/tf"][-1]["transforms"]}
+    assert {f"panda_link{i}" for i in range(8)} <= frames

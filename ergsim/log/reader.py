@@ -84,11 +84,15 @@ class RunLogContents:
 
         ``field`` addresses nested objects with dots, e.g. ``"delta_terms.torque"`` or
         ``"obstacles.wall.clearance"`` (a key that itself contains dots is found too). Values
-        are stacked as floats: a scalar field gives shape (n,), a list field (n, len). JSON
-        ``null`` becomes NaN, and so does a field absent from some of the messages.
+        are stacked as floats: a scalar field gives shape (n,), a list field (n, len). A field
+        absent from a message is NaN there: ergsim leaves out a number that is not finite or was
+        not computed (e.g. a DSM term of −inf, a mesh clearance not computed). A numeric field
+        that the topic's schema declares but no message has is NaN throughout. JSON ``null``
+        (which logs written before that held instead) becomes NaN too.
 
         Raises:
-            LogError: unknown topic, a field no message has, non-numeric or ragged values.
+            LogError: unknown topic, a field no message has (and the schema does not declare as a
+                number), non-numeric or ragged values.
         """
         if topic not in self.messages:
             known = ", ".join(sorted(self.messages)) or "none"
@@ -99,6 +103,8 @@ class RunLogContents:
         found = [_lookup(m, parts) for m in messages]
         present = [v for ok, v in found if ok]
         if messages and not present:
+            if _declares_number(self.schemas.get(topic), parts):
+                return t, np.full(len(messages), np.nan)
             raise LogError(f"{self.path}: no message on {topic} has a field {field!r}")
         try:
             shape = np.shape(np.array(present[0], dtype=float)) if present else ()
@@ -122,6 +128,25 @@ def _lookup(obj: Any, parts: list[str]) -> tuple[bool, Any]:
             if ok:
                 return True, value
     return False, None
+
+
+def _declares_number(schema: Any, parts: list[str]) -> bool:
+    """Whether a JSON Schema declares the dotted field, through ``properties`` (keys may contain
+    dots), as a number (also a ``["number", "null"]`` of older logs)."""
+    if not isinstance(schema, dict):
+        return False
+    if not parts:
+        kind = schema.get("type")
+        kinds = {kind} if isinstance(kind, str) else set(kind) if isinstance(kind, list) else set()
+        return bool(kinds & {"number", "integer"})
+    properties = schema.get("properties")
+    if not isinstance(properties, dict):
+        return False
+    for n in range(len(parts), 0, -1):
+        key = ".".join(parts[:n])
+        if key in properties and _declares_number(properties[key], parts[n:]):
+            return True
+    return False
 
 
 def _describe(exc: BaseException) -> str:

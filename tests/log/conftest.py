@@ -1,4 +1,4 @@
-"""Fixtures of the log tests: RunLogs in tmp_path, and Foxglove's Log schema."""
+"""Fixtures of the log tests: RunLogs in tmp_path, and Foxglove's published schemas."""
 
 from __future__ import annotations
 
@@ -8,16 +8,27 @@ from pathlib import Path
 import pytest
 
 from ergsim.log import RunLog
-from tests.log.helpers import FOXGLOVE_SCHEMAS, RESOLVED_YAML, SOURCE_YAML, VERSIONS
+from tests.log.helpers import FOXGLOVE_SCHEMAS, NAMES, RESOLVED_YAML, SOURCE_YAML, VERSIONS
+
+
+def load_foxglove_schema(name: str) -> dict:
+    """Foxglove's own <name>.json (e.g. "SceneUpdate"), or a skip when ../shared/foxglove-schemas is absent."""
+    path = FOXGLOVE_SCHEMAS / f"{name}.json"
+    if not path.is_file():
+        pytest.skip(f"Foxglove's schemas are not available: {path} does not exist (a clone without ../shared)")
+    return json.loads(path.read_text())
+
+
+@pytest.fixture
+def foxglove_schema():
+    """A loader of Foxglove's published schemas by name; skips the test when they are absent."""
+    return load_foxglove_schema
 
 
 @pytest.fixture
 def foxglove_log_schema() -> dict:
     """Foxglove's own Log.json, or a skip when ../shared/foxglove-schemas is absent."""
-    path = FOXGLOVE_SCHEMAS / "Log.json"
-    if not path.is_file():
-        pytest.skip(f"Foxglove's schemas are not available: {path} does not exist (a clone without ../shared)")
-    return json.loads(path.read_text())
+    return load_foxglove_schema("Log")
 
 
 @pytest.fixture
@@ -30,9 +41,9 @@ def source_file(tmp_path: Path) -> Path:
 
 @pytest.fixture
 def new_log(tmp_path: Path, source_file: Path):
-    """A factory of RunLogs under tmp_path/out/."""
+    """A factory of RunLogs under tmp_path/out/, declaring the sample run's names (helpers.NAMES)."""
 
     def make(name: str = "sample.mcap") -> RunLog:
-        return RunLog(tmp_path / "out" / name, "sample", RESOLVED_YAML, source_file, VERSIONS)
+        return RunLog(tmp_path / "out" / name, "sample", RESOLVED_YAML, source_file, VERSIONS, **NAMES)
 
     return make

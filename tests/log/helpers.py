@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ergsim.erg.constraints import CylinderConstraint, SphereConstraint, WallConstraint
 from ergsim.log import RunLog
+from ergsim.log.scene import frame_transforms, scene_update
 
 FOXGLOVE_SCHEMAS = Path(__file__).resolve().parents[2].parent / "shared" / "foxglove-schemas"
 
@@ -17,6 +20,19 @@ RESOLVED_YAML = "name: sample\nrobot: {payload: 2.5}\nerg: {eta: 0.05}\n"
 SOURCE_YAML = b"# the original file\nname: sample\nerg:\n  eta: 0.05\n"
 TERMS = ("torque", "joint_position", "joint_velocity", "terminal_energy")
 OBSTACLES = ("wall", "box.1")  # a name with a dot on purpose
+PERCEIVED = ("box.1",)  # of OBSTACLES, those with a perceived clearance
+#: The names the sample run declares to RunLog (limits and compute parts: RunLog's defaults).
+NAMES = {"constraint_names": TERMS, "obstacle_names": OBSTACLES, "perceived_names": PERCEIVED}
+#: A Panda-like chain of 8 points (m) with two zero-length segments, as RobotModel.joint_points gives.
+CHAIN = np.array(
+    [[0, 0, 0.333], [0, 0, 0.333], [-0.22, 0, 0.56], [-0.17, 0, 0.61], [0.22, 0, 0.70], [0.22, 0, 0.70],
+     [0.31, 0, 0.70], [0.31, 0, 0.59]]
+)  # fmt: skip
+SCENE_OBSTACLES = (
+    WallConstraint("wall", [0.0, 1.0, 0.0], 0.4, kappa=1.0, delta=0.05, zeta=0.15),
+    SphereConstraint("box.1", [0.5, 0.2, 0.5], 0.1, kappa=1.0, delta=0.05, zeta=0.15),
+    CylinderConstraint("pole", [0.4, -0.3, 0.0], [0.4, -0.3, 1.2], 0.08, kappa=1.0, delta=0.05, zeta=0.15),
+)
 
 
 def stamp(t: float) -> dict[str, int]:
@@ -24,8 +40,9 @@ def stamp(t: float) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
-def null(x: float) -> float | None:
-    return x if math.isfinite(x) else None
+def finite_only(values: Mapping[str, float | None]) -> dict[str, float]:
+    """What the writer keeps of a map: the entries that are finite numbers (None, NaN, ±inf left out)."""
+    return {k: float(v) for k, v in values.items() if v is not None and math.isfinite(v)}
 
 
 @dataclass
@@ -38,32 +55,40 @@ class Sample:
             "/erg/state": [],
             "/constraints/clearance": [],
             "/events": [],
+            "/scene": [],
+            "/tf": [],
         }
     )
 
 
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """A random 3×3 rotation matrix (orthonormal, determinant 1)."""
+    rotation = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    if np.linalg.det(rotation) < 0:
+        rotation[:, 0] *= -1
+    return rotation
+
+
 def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool = False) -> Sample:
-    """Write `ticks` control ticks (1 ms) with ERG and clearance messages every tick and an event
-    every 50 ticks; return the messages a reader must decode. With `nonfinite`, some values are
-    NaN / ±inf / None."""
+    """Write `ticks` control ticks (1 ms) with ERG and clearance messages every tick, and an event,
+    a /scene and a /tf message every 50 ticks (20 Hz); return the messages a reader must decode.
+    The log must declare :data:`NAMES`. With `nonfinite`, some numbers of the maps and scalars
+    (never of the joint vectors or the 3-D messages) are NaN / ±inf / None: left out of the
+    messages; event data keeps them as null."""
     rng = np.random.default_rng(seed)
     sample = Sample()
     exp = sample.expected
     for i in range(ticks):
         t = i * 1e-3
         q, dq, tau_cmd, tau_applied = (rng.normal(size=7) for _ in range(4))
-        if nonfinite and i % 7 == 3:
-            q[1] = np.nan
-            tau_cmd[6] = np.inf
-            dq[0] = -np.inf
         log.joint_state(t, q, dq.tolist(), tau_cmd, tau_applied)
         exp["/robot/joint_state"].append(
             {
                 "timestamp": stamp(t),
                 "t": t,
-                "q": [null(v) for v in q.tolist()],
-                "dq": [null(v) for v in dq.tolist()],
-                "tau_cmd": [null(v) for v in tau_cmd.tolist()],
+                "q": q.tolist(),
+                "dq": dq.tolist(),
+                "tau_cmd": tau_cmd.tolist(),
                 "tau_applied": tau_applied.tolist(),
             }
         )
@@ -71,46 +96,46 @@ def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool =
         q_r, q_v, rho_att, rho_rep = (rng.normal(size=7) for _ in range(4))
         terms = {name: float(rng.normal()) for name in TERMS}
         if nonfinite and i % 5 == 1:
-            terms = dict.fromkeys(TERMS, -np.inf)
+            terms = dict.fromkeys(TERMS, -np.inf)  # the prediction diverged
+        if nonfinite and i % 5 == 2:
+            terms["terminal_energy"] = np.nan
         delta = max(min(terms.values()), 0.0)
         compute = {"nf": float(rng.uniform()), "dsm": float(rng.uniform()), "total": float(rng.uniform())}
-        log.erg_state(t, q_r, q_v, np.float64(delta), terms, rho_att, rho_rep, compute, 0.5, np.int64(i % 4))
-        exp["/erg/state"].append(
-            {
-                "timestamp": stamp(t),
-                "t": t,
-                "q_r": q_r.tolist(),
-                "q_v": q_v.tolist(),
-                "delta": delta,
-                "delta_terms": {k: null(v) for k, v in terms.items()},
-                "rho_att": rho_att.tolist(),
-                "rho_rep": rho_rep.tolist(),
-                "compute_ms": compute,
-                "step_fraction": 0.5,
-                "predictions": i % 4,
-            }
-        )
+        step_fraction = 0.5
+        if nonfinite and i % 11 == 4:
+            delta, step_fraction, compute["dsm"] = np.inf, np.nan, np.inf
+        log.erg_state(t, q_r, q_v, np.float64(delta), terms, rho_att, rho_rep, compute, step_fraction, np.int64(i % 4))
+        erg = {"timestamp": stamp(t), "t": t, "q_r": q_r.tolist(), "q_v": q_v.tolist()}
+        erg |= finite_only({"delta": delta})
+        erg |= {
+            "delta_terms": finite_only(terms),
+            "rho_att": rho_att.tolist(),
+            "rho_rep": rho_rep.tolist(),
+            "compute_ms": finite_only(compute),
+        }
+        erg |= finite_only({"step_fraction": step_fraction})
+        erg["predictions"] = i % 4
+        exp["/erg/state"].append(erg)
 
         obstacles = {
             name: {"clearance": float(rng.normal()), "mesh_clearance": float(rng.normal())} for name in OBSTACLES
         }
+        for name in PERCEIVED:
+            obstacles[name]["perceived_clearance"] = float(rng.normal())
         if nonfinite and i % 3 == 0:
             obstacles["wall"]["mesh_clearance"] = None
             obstacles["box.1"]["clearance"] = np.nan
+            obstacles["box.1"]["perceived_clearance"] = -np.inf
         limits = {"torque": float(rng.normal()), "joint_position": float(rng.normal())}
+        if nonfinite and i % 4 == 0:
+            limits["joint_velocity"] = np.inf
         log.clearance(t, obstacles, limits)
         exp["/constraints/clearance"].append(
             {
                 "timestamp": stamp(t),
                 "t": t,
-                "obstacles": {
-                    name: {
-                        "clearance": null(v["clearance"] if v["clearance"] is not None else np.nan),
-                        "mesh_clearance": null(v["mesh_clearance"] if v["mesh_clearance"] is not None else np.nan),
-                    }
-                    for name, v in obstacles.items()
-                },
-                "limits": limits,
+                "obstacles": {name: finite_only(v) for name, v in obstacles.items()},
+                "limits": finite_only(limits),
             }
         )
 
@@ -134,4 +159,17 @@ def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool =
                     | ({"worst": None} if nonfinite else {}),
                 }
             )
+            points = CHAIN + rng.normal(scale=0.01, size=CHAIN.shape)
+            message = scene_update(t, points, SCENE_OBSTACLES, influence=i % 100 == 0)
+            log.scene(t, message)
+            exp["/scene"].append(message)
+            placements = []
+            for k, point in enumerate(points):
+                pose = np.eye(4)
+                pose[:3, :3] = random_rotation(rng)
+                pose[:3, 3] = point
+                placements.append((f"link{k}", pose))
+            message = frame_transforms(t, placements)
+            log.transforms(t, message)
+            exp["/tf"].append(message)
     return sample

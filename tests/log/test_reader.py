@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 from pathlib import Path
@@ -13,7 +14,7 @@ from mcap.writer import CompressionType, Writer
 from ergsim.log import CHUNK_SIZE, LogError, RunLogContents, read_log
 from tests.log.helpers import RESOLVED_YAML, SOURCE_YAML, VERSIONS, write_sample
 
-TOPICS = ("/robot/joint_state", "/erg/state", "/constraints/clearance", "/events")
+TOPICS = ("/robot/joint_state", "/erg/state", "/constraints/clearance", "/events", "/scene", "/tf")
 
 
 def assert_prefixes(contents: RunLogContents, expected: dict[str, list[dict]]) -> int:
@@ -154,8 +155,8 @@ def test_series_fields_shapes_and_errors(finished) -> None:
     )
     _, sec = contents.series("/robot/joint_state", "timestamp.sec")
     assert sec[-1] == 1.0
-    with pytest.raises(LogError, match=r"no topic '/tf'.*topics: /constraints/clearance"):
-        contents.series("/tf", "x")
+    with pytest.raises(LogError, match=r"no topic '/nope'.*topics: /constraints/clearance"):
+        contents.series("/nope", "x")
     with pytest.raises(LogError, match=r"no message on /erg/state has a field 'delta_terms\.nope'"):
         contents.series("/erg/state", "delta_terms.nope")
     with pytest.raises(LogError, match="not a numeric series"):
@@ -203,3 +204,62 @@ def test_header_only_and_missing_file(finished, tmp_path) -> None:
         read_log(tmp_path / "missing.mcap")
     with pytest.raises(LogError, match=r"missing\.mcap"):
         read_log(str(tmp_path / "missing.mcap"))
+
+
+#: /erg/state as logs written before the Foxglove-parseable schemas had it: nullable numbers,
+#: maps with only additionalProperties, and null where a number was not finite.
+OLD_ERG_STATE = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "ergsim.ErgState",
+    "type": "object",
+    "properties": {
+        "t": {"type": "number"},
+        "q_v": {"type": "array", "items": {"type": ["number", "null"]}},
+        "delta": {"type": ["number", "null"]},
+        "delta_terms": {"type": "object", "additionalProperties": {"type": ["number", "null"]}},
+        "step_fraction": {"type": ["number", "null"]},
+    },
+}
+OLD_MESSAGES = (
+    '{"t":0.0,"q_v":[0.1,null],"delta":null,"delta_terms":{"torque":null,"wall":2.0},"step_fraction":null}',
+    '{"t":0.01,"q_v":[0.2,0.3],"delta":0.5,"delta_terms":{"torque":1.5,"wall":0.5},"step_fraction":1.0}',
+)
+
+
+def test_old_logs_with_nulls_still_read(tmp_path) -> None:
+    path = tmp_path / "old.mcap"
+    with path.open("wb") as f:
+        writer = Writer(f, compression=CompressionType.ZSTD)
+        writer.start(profile="", library="ergsim")
+        schema = writer.register_schema("ergsim.ErgState", "jsonschema", json.dumps(OLD_ERG_STATE).encode())
+        channel = writer.register_channel("/erg/state", "json", schema)
+        for i, body in enumerate(OLD_MESSAGES):
+            writer.add_message(channel, i * 10_000_000, body.encode(), i * 10_000_000)
+        writer.add_metadata("run", {"status": "completed"})
+        writer.finish()
+    contents = read_log(path)
+    assert contents.complete and contents.schemas["/erg/state"] == OLD_ERG_STATE
+    assert contents.messages["/erg/state"][0]["delta_terms"] == {"torque": None, "wall": 2.0}
+    t, q_v = contents.series("/erg/state", "q_v")
+    np.testing.assert_array_equal(t, [0.0, 0.01])
+    np.testing.assert_array_equal(q_v, [[0.1, np.nan], [0.2, 0.3]])
+    np.testing.assert_array_equal(contents.series("/erg/state", "delta_terms.torque")[1], [np.nan, 1.5])
+    np.testing.assert_array_equal(contents.series("/erg/state", "delta")[1], [np.nan, 0.5])
+    np.testing.assert_array_equal(contents.series("/erg/state", "step_fraction")[1], [np.nan, 1.0])
+
+
+def test_series_of_a_declared_field_no_message_has_is_nan(new_log) -> None:
+    """A number the schema declares but every message left out (never finite, never computed)."""
+    log = new_log()
+    for k in range(3):
+        log.clearance(k * 0.01, {"wall": {"clearance": 0.1 * k}, "box.1": {"clearance": 0.2}}, {"torque": 1.0})
+    contents = read_log(log.close("completed"))
+    t, mesh = contents.series("/constraints/clearance", "obstacles.wall.mesh_clearance")
+    np.testing.assert_array_equal(t, [0.0, 0.01, 0.02])
+    np.testing.assert_array_equal(mesh, [np.nan] * 3)
+    _, perceived = contents.series("/constraints/clearance", "obstacles.box.1.perceived_clearance")
+    assert perceived.shape == (3,) and np.isnan(perceived).all()
+    with pytest.raises(LogError, match=r"has a field 'obstacles\.wall\.perceived_clearance'"):
+        contents.series("/constraints/clearance", "obstacles.wall.perceived_clearance")  # not perceived
+    with pytest.raises(LogError, match=r"has a field 'limits\.ee_speed'"):
+        contents.series("/constraints/clearance", "limits.ee_speed")

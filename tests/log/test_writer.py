@@ -1,4 +1,5 @@
-"""RunLog writes a finalised MCAP that reads back exactly, with valid schemas and metadata."""
+"""RunLog writes a finalised MCAP that reads back exactly, with valid schemas (inside the subset
+Foxglove parses) and metadata; no null: non-finite numbers are left out, or refused."""
 
 from __future__ import annotations
 
@@ -12,15 +13,29 @@ from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
 from ergsim.errors import ParameterError
-from ergsim.log import CHUNK_SIZE, LogError, RunLog, partial_path, read_log
-from tests.log.helpers import RESOLVED_YAML, SOURCE_YAML, VERSIONS, write_sample
+from ergsim.log import CHANNELS, CHUNK_SIZE, LogError, RunLog, partial_path, read_log
+from ergsim.log.scene import frame_transforms
+from ergsim.log.schemas import COMPUTE_PARTS, LIMIT_NAMES, channels
+from tests.log.foxglove_subset import foxglove_parse_problems, type_lists_or_nulls
+from tests.log.helpers import (
+    NAMES,
+    OBSTACLES,
+    PERCEIVED,
+    RESOLVED_YAML,
+    SOURCE_YAML,
+    TERMS,
+    VERSIONS,
+    write_sample,
+)
 
-TOPICS = ("/robot/joint_state", "/erg/state", "/constraints/clearance", "/events")
+TOPICS = ("/robot/joint_state", "/erg/state", "/constraints/clearance", "/events", "/scene", "/tf")
 SCHEMA_NAMES = {
     "/robot/joint_state": "ergsim.JointState",
     "/erg/state": "ergsim.ErgState",
     "/constraints/clearance": "ergsim.Clearance",
     "/events": "foxglove.Log",
+    "/scene": "foxglove.SceneUpdate",
+    "/tf": "foxglove.FrameTransforms",
 }
 
 
@@ -38,7 +53,8 @@ def test_round_trip_every_message_metadata_and_attachment(new_log) -> None:
     for topic in TOPICS:
         # == on floats is exact: every float must come back with its exact repr.
         assert contents.messages[topic] == sample.expected[topic], topic
-    assert len(contents.messages["/robot/joint_state"]) == 300 and len(contents.messages["/events"]) == 6
+    assert len(contents.messages["/robot/joint_state"]) == 300
+    assert len(contents.messages["/events"]) == len(contents.messages["/scene"]) == len(contents.messages["/tf"]) == 6
     assert contents.metadata["scenario"] == {"name": "sample", "yaml": RESOLVED_YAML, **VERSIONS}
     assert contents.metadata["run"] == {"status": "completed", "summary": '{"scenario":"sample","min_dsm":0.0,"n":3}'}
     assert contents.summary == {"scenario": "sample", "min_dsm": 0.0, "n": 3}
@@ -50,6 +66,8 @@ def test_every_message_valid_against_its_embedded_schema(new_log) -> None:
     log = new_log()
     write_sample(log, ticks=300, nonfinite=True)
     contents = read_log(log.close("completed"))
+    assert contents.schemas == {topic: schema for topic, (_, schema) in channels(**NAMES).items()}
+    assert contents.schemas == {topic: schema for topic, (_, schema) in log.channels.items()}
     for topic in TOPICS:
         schema = contents.schemas[topic]
         jsonschema.Draft202012Validator.check_schema(schema)
@@ -59,16 +77,18 @@ def test_every_message_valid_against_its_embedded_schema(new_log) -> None:
             validator.validate(message)
 
 
-def test_events_valid_against_foxglove_log_schema(new_log, foxglove_log_schema: dict) -> None:
+def test_foxglove_topics_valid_against_foxglove_s_schemas(new_log, foxglove_schema) -> None:
     log = new_log()
     write_sample(log, ticks=300, nonfinite=True)
     contents = read_log(log.close("completed"))
-    validator = jsonschema.Draft202012Validator(foxglove_log_schema)
-    events = contents.messages["/events"]
-    assert len(events) == 6
-    for message in events:
-        validator.validate(message)
-    assert contents.schemas["/events"] == foxglove_log_schema
+    for topic, name in SCHEMA_NAMES.items():
+        if not name.startswith("foxglove."):
+            continue
+        validator = jsonschema.Draft202012Validator(foxglove_schema(name.removeprefix("foxglove.")))
+        assert len(contents.messages[topic]) == 6, topic
+        for message in contents.messages[topic]:
+            validator.validate(message)
+        assert contents.schemas[topic] == CHANNELS[topic][1]  # ours, embedded
 
 
 def test_mcap_records_times_encodings_and_zstd_chunks(new_log, source_file) -> None:
@@ -82,8 +102,8 @@ def test_mcap_records_times_encodings_and_zstd_chunks(new_log, source_file) -> N
         reader = make_reader(f)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics is not None
-        assert summary.statistics.message_count == 3 * ticks + ticks // 50
-        assert len(summary.schemas) == 4
+        assert summary.statistics.message_count == 3 * ticks + 3 * (ticks // 50)
+        assert len(summary.schemas) == 6
         assert {s.name: s.encoding for s in summary.schemas.values()} == dict.fromkeys(
             SCHEMA_NAMES.values(), "jsonschema"
         )
@@ -107,7 +127,7 @@ def test_mcap_records_times_encodings_and_zstd_chunks(new_log, source_file) -> N
         assert metadata["run"] == {"status": "halted_by_reflex"}
     with final.open("rb") as f:  # schemas registered once in the data section
         schemas = [r for r in StreamReader(f).records if type(r).__name__ == "Schema"]
-    assert len(schemas) == 2 * 4  # once in the data section, repeated once in the summary
+    assert len(schemas) == 2 * 6  # once in the data section, repeated once in the summary
 
 
 def test_timestamp_equals_t_and_numpy_types_become_json_numbers(new_log) -> None:
@@ -128,13 +148,32 @@ def test_timestamp_equals_t_and_numpy_types_become_json_numbers(new_log) -> None
     assert type(erg["predictions"]) is int and all(type(v) is float for v in erg["q_r"])
 
 
-def test_non_finite_values_are_null_in_json_and_nan_in_series(new_log) -> None:
+def without_nulls(value, path: str = "") -> list[str]:
+    """Where a decoded message holds null."""
+    if value is None:
+        return [path]
+    if isinstance(value, dict):
+        return [p for k, v in value.items() for p in without_nulls(v, f"{path}/{k}")]
+    if isinstance(value, list):
+        return [p for i, v in enumerate(value) for p in without_nulls(v, f"{path}/{i}")]
+    return []
+
+
+def test_non_finite_numbers_are_left_out_and_nan_in_series(new_log) -> None:
     log = new_log()
-    log.joint_state(0.0, [np.nan, np.inf, -np.inf, 1.0], [0.0] * 4, [0.0] * 4, [0.0] * 4)
-    log.joint_state(0.001, [1.0, 2.0, 3.0, 4.0], [0.0] * 4, [0.0] * 4, [0.0] * 4)
-    terms = {"torque": -np.inf, "joint_position": 2.0}
-    log.erg_state(0.0, [0.0], [0.0], 0.0, terms, [0.0], [0.0], {"total": 1.0}, math.nan, 1)
-    log.clearance(0.0, {"wall": {"clearance": None, "mesh_clearance": math.inf}}, {"torque": -math.inf})
+    log.joint_state(0.0, [0.5, 1.0], [0.0] * 2, [0.0] * 2, [0.0] * 2)
+    terms = {"torque": -np.inf, "joint_position": 2.0, "terminal_energy": np.nan}
+    log.erg_state(0.0, [0.0], [0.0], np.inf, terms, [0.0], [0.0], {"total": 1.0, "nf": math.nan}, math.nan, 1)
+    log.erg_state(0.01, [0.0], [0.0], 0.5, {"joint_position": 1.5}, [0.0], [0.0], {"total": 1.0}, 1.0, 1)
+    log.clearance(
+        0.0,
+        {
+            "wall": {"clearance": None, "mesh_clearance": math.inf},
+            "box.1": {"clearance": 0.2, "perceived_clearance": math.nan},
+        },
+        {"torque": -math.inf, "joint_velocity": np.float32(1.5)},
+    )
+    log.clearance(0.01, {"wall": {"clearance": 0.1, "mesh_clearance": 0.09}}, {"torque": 2.0})
     log.event(0.0, "dsm_zero", "Δ hit 0", data={"terms": terms})
     final = log.close("completed")
     contents = read_log(final)
@@ -145,21 +184,162 @@ def test_non_finite_values_are_null_in_json_and_nan_in_series(new_log) -> None:
     with final.open("rb") as f:
         for _, _, message in make_reader(f).iter_messages():
             json.loads(message.data, parse_constant=reject)  # strict JSON: no NaN / Infinity
-    assert contents.messages["/robot/joint_state"][0]["q"] == [None, None, None, 1.0]
+    for topic in ("/robot/joint_state", "/erg/state", "/constraints/clearance"):
+        for message in contents.messages[topic]:
+            assert without_nulls(message) == [], topic
+            jsonschema.Draft202012Validator(contents.schemas[topic]).validate(message)
     erg = contents.messages["/erg/state"][0]
-    assert erg["delta_terms"] == {"torque": None, "joint_position": 2.0} and erg["step_fraction"] is None
+    assert erg["delta_terms"] == {"joint_position": 2.0}  # −inf and NaN left out
+    assert "delta" not in erg and "step_fraction" not in erg and erg["compute_ms"] == {"total": 1.0}
     clearance = contents.messages["/constraints/clearance"][0]
-    assert clearance["obstacles"] == {"wall": {"clearance": None, "mesh_clearance": None}}
-    assert clearance["limits"] == {"torque": None}
-    assert contents.messages["/events"][0]["data"] == {"terms": {"torque": None, "joint_position": 2.0}}
+    assert clearance["obstacles"] == {"wall": {}, "box.1": {"clearance": 0.2}}
+    assert clearance["limits"] == {"joint_velocity": 1.5}
+    # The free-form event data (no typed fields in the schema) keeps null for a non-finite float.
+    assert contents.messages["/events"][0]["data"] == {
+        "terms": {"torque": None, "joint_position": 2.0, "terminal_energy": None}
+    }
 
-    t, q = contents.series("/robot/joint_state", "q")
-    np.testing.assert_array_equal(t, [0.0, 0.001])
-    np.testing.assert_array_equal(q, [[np.nan, np.nan, np.nan, 1.0], [1.0, 2.0, 3.0, 4.0]])
-    _, torque = contents.series("/erg/state", "delta_terms.torque")
-    assert torque.shape == (1,) and np.isnan(torque[0])
+    # What is left out reads as NaN.
+    np.testing.assert_array_equal(contents.series("/erg/state", "delta_terms.torque")[1], [np.nan, np.nan])
+    np.testing.assert_array_equal(contents.series("/erg/state", "delta_terms.joint_position")[1], [2.0, 1.5])
+    np.testing.assert_array_equal(contents.series("/erg/state", "delta")[1], [np.nan, 0.5])
+    np.testing.assert_array_equal(contents.series("/erg/state", "step_fraction")[1], [np.nan, 1.0])
     _, mesh = contents.series("/constraints/clearance", "obstacles.wall.mesh_clearance")
-    assert np.isnan(mesh[0])
+    np.testing.assert_array_equal(mesh, [np.nan, 0.09])
+    _, perceived = contents.series("/constraints/clearance", "obstacles.box.1.perceived_clearance")
+    np.testing.assert_array_equal(perceived, [np.nan, np.nan])  # in no message, but declared
+    _, joint_velocity = contents.series("/constraints/clearance", "limits.joint_velocity")
+    np.testing.assert_array_equal(joint_velocity, [1.5, np.nan])
+    with pytest.raises(LogError, match=r"no message on /erg/state has a field 'delta_terms\.pole'"):
+        contents.series("/erg/state", "delta_terms.pole")  # neither written nor declared
+
+
+JOINT_VECTORS = ("q", "dq", "tau_cmd", "tau_applied")
+ERG_VECTORS = ("q_r", "q_v", "rho_att", "rho_rep")
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, None])
+def test_non_finite_joint_vectors_are_refused_and_not_written(new_log, bad) -> None:
+    log = new_log()
+    for field in JOINT_VECTORS:
+        vectors = {name: [0.0, 1.0, 2.0] for name in JOINT_VECTORS}
+        vectors[field] = np.array([0.0, bad, 2.0], dtype=float) if bad is not None else [0.0, None, 2.0]
+        with pytest.raises(ParameterError, match=rf"^{field}: entry 1 is (nan|inf|-inf); the joint vectors must be"):
+            log.joint_state(0.0, *vectors.values())
+    for field in ERG_VECTORS:
+        vectors = {name: [0.0, 1.0, 2.0] for name in ERG_VECTORS}
+        vectors[field] = [0.0, bad if bad is not None else math.nan, 2.0]
+        with pytest.raises(ParameterError, match=rf"^{field}: entry 1 is"):
+            log.erg_state(
+                0.0, vectors["q_r"], vectors["q_v"], 1.0, {}, vectors["rho_att"], vectors["rho_rep"], {}, 1.0, 1
+            )
+    log.joint_state(0.001, [0.0], [0.0], [0.0], [0.0])  # the log goes on
+    contents = read_log(log.close("completed"))
+    assert [m["t"] for m in contents.messages["/robot/joint_state"]] == [0.001]
+    assert contents.messages["/erg/state"] == []
+
+
+def test_names_not_declared_are_refused(new_log) -> None:
+    log = new_log()
+    erg = {
+        "q_r": [0.0],
+        "q_v": [0.0],
+        "delta": 1.0,
+        "rho_att": [0.0],
+        "rho_rep": [0.0],
+        "step_fraction": 1.0,
+        "predictions": 1,
+    }
+    with pytest.raises(ParameterError, match=r"^delta_terms: names not declared to RunLog: pole, roof \(declared: "):
+        log.erg_state(0.0, delta_terms={"torque": 1.0, "roof": 2.0, "pole": -np.inf}, compute_ms={}, **erg)
+    with pytest.raises(ParameterError, match=r"^compute_ms: names not declared to RunLog: lunch"):
+        log.erg_state(0.0, delta_terms={}, compute_ms={"total": 1.0, "lunch": 60.0}, **erg)
+    with pytest.raises(
+        ParameterError, match=r"^obstacles: names not declared to RunLog: pole \(declared: box.1, wall\)"
+    ):
+        log.clearance(0.0, {"wall": {"clearance": 0.1}, "pole": {"clearance": 0.2}}, {})
+    with pytest.raises(ParameterError, match=r"^obstacles\.wall: perceived_clearance is for the perceived obstacles"):
+        log.clearance(0.0, {"wall": {"clearance": 0.1, "perceived_clearance": 0.1}}, {})
+    with pytest.raises(ParameterError, match=r"^limits: names not declared to RunLog: ee_speed"):
+        log.clearance(0.0, {}, {"torque": 1.0, "ee_speed": 0.2})
+    contents = read_log(log.close("completed"))
+    assert contents.messages["/erg/state"] == contents.messages["/constraints/clearance"] == []
+
+
+def test_without_names_the_maps_are_open(tmp_path) -> None:
+    log = RunLog(tmp_path / "open.mcap", "open", "", None, {}, limit_names=(), compute_parts=())
+    log.erg_state(0.0, [0.0], [0.0], 1.0, {"anything": 1.0}, [0.0], [0.0], {"lunch": 2.0}, 1.0, 1)
+    log.clearance(0.0, {"pole": {"clearance": 0.1, "perceived_clearance": 0.2}}, {"ee_speed": 0.3})
+    contents = read_log(log.close("completed"))
+    erg, clearance = contents.schemas["/erg/state"], contents.schemas["/constraints/clearance"]
+    for schema, key in ((erg, "delta_terms"), (erg, "compute_ms"), (clearance, "obstacles"), (clearance, "limits")):
+        assert schema["properties"][key]["properties"] == {}, key
+    for topic in ("/erg/state", "/constraints/clearance"):
+        assert foxglove_parse_problems(contents.schemas[topic]) == []
+        jsonschema.Draft202012Validator(contents.schemas[topic]).validate(contents.messages[topic][0])
+    assert contents.messages["/constraints/clearance"][0]["limits"] == {"ee_speed": 0.3}
+
+
+def test_the_names_given_to_run_log_are_checked(tmp_path) -> None:
+    cases = {
+        r"^perceived_names: not among the obstacle names: head": {
+            "obstacle_names": ["wall"],
+            "perceived_names": ["head"],
+        },
+        r"^constraint_names: names must be unique, repeated: wall": {"constraint_names": ["wall", "wall"]},
+        r"^obstacle_names: expected a list of names, got the string 'wall'": {"obstacle_names": "wall"},
+        r"^limit_names: names must be non-empty strings": {"limit_names": ["torque", None]},
+    }
+    for pattern, names in cases.items():
+        with pytest.raises(ParameterError, match=pattern):
+            RunLog(tmp_path / "n.mcap", "n", "", None, {}, **names)
+        assert not (tmp_path / "n.mcap.partial").exists()
+    generated = RunLog(tmp_path / "g.mcap", "g", "", None, {}, constraint_names=(n for n in TERMS))  # any iterable
+    assert list(generated.channels["/erg/state"][1]["properties"]["delta_terms"]["properties"]) == list(TERMS)
+    generated.close("completed")
+
+
+def test_scene_and_tf_with_non_finite_floats_are_refused(new_log) -> None:
+    log = new_log()
+    message = frame_transforms(0.5, [("a", np.eye(4))])
+    message["transforms"][0]["translation"]["x"] = np.float64(np.nan)
+    with pytest.raises(ParameterError, match=r"^transforms\.transforms\[0\]\.translation\.x: must be finite, got nan"):
+        log.transforms(0.5, message)
+    with pytest.raises(ParameterError, match=r"^scene\.entities\[0\]\.lifetime\.sec: must be finite, got inf"):
+        log.scene(0.5, {"t": 0.5, "deletions": [], "entities": [{"lifetime": {"sec": math.inf}}]})
+    assert read_log(log.close("completed")).messages["/tf"] == []
+
+
+@pytest.mark.parametrize("declared", ["a run's names", "no names"])
+def test_every_registered_schema_is_in_the_subset_foxglove_parses(tmp_path, source_file, declared: str) -> None:
+    """Every Schema record of a log (one with DSM constraints, static and perceived obstacles, and
+    one without names) passes our restatement of Foxglove's parseJsonSchema rules, as read back
+    from the file with mcap's reader; and the named maps declare the run's names."""
+    names = NAMES if declared == "a run's names" else {}
+    log = RunLog(tmp_path / "f.mcap", "f", RESOLVED_YAML, source_file, VERSIONS, **names)
+    if names:
+        write_sample(log, ticks=60, nonfinite=True)
+    final = log.close("completed")
+    with final.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    registered = {summary.channels[c].topic: summary.schemas[summary.channels[c].schema_id] for c in summary.channels}
+    assert set(registered) == set(TOPICS)
+    for topic, record in registered.items():
+        assert record.encoding == "jsonschema" and record.name == SCHEMA_NAMES[topic]
+        schema = json.loads(record.data)
+        assert foxglove_parse_problems(schema) == [], f"{topic}: Foxglove cannot parse its schema"
+        assert type_lists_or_nulls(schema) == [], topic
+        assert "$ref" not in record.data.decode()
+    erg = json.loads(registered["/erg/state"].data)["properties"]
+    clearance = json.loads(registered["/constraints/clearance"].data)["properties"]
+    assert list(erg["delta_terms"]["properties"]) == list(names.get("constraint_names", ()))
+    assert list(erg["compute_ms"]["properties"]) == list(COMPUTE_PARTS)
+    assert list(clearance["obstacles"]["properties"]) == list(names.get("obstacle_names", ()))
+    assert list(clearance["limits"]["properties"]) == list(LIMIT_NAMES)
+    if names:
+        entries = clearance["obstacles"]["properties"]
+        assert {n for n in OBSTACLES if "perceived_clearance" in entries[n]["properties"]} == set(PERCEIVED)
 
 
 def test_existing_final_file_is_replaced(new_log) -> None:
