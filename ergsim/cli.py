@@ -104,6 +104,14 @@ def _report(result, quiet: bool, show_checks: bool) -> None:
             click.echo(f"  check {describe(row)}")
 
 
+def _plot_run(result, quiet: bool) -> None:
+    from ergsim.plot import plot_logs
+
+    drawn = plot_logs([result.log])
+    if not quiet:
+        click.echo(f"  figures: {drawn.out_dir} ({len(drawn)} drawn)")
+
+
 def _format_numbers(values: dict) -> str:
     return ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in values.items())
 
@@ -134,13 +142,23 @@ def main() -> None:
 @click.option("--check", is_flag=True, help="Check the scenario's expect: block; exit 1 if any check fails.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no per-run report.")
 @click.option("--force", is_flag=True, help="Write into an existing output folder that ergsim did not create.")
-def run(scenarios: tuple[Path, ...], output: Path, overrides: tuple[str, ...], check: bool, quiet: bool, force: bool):
+@click.option("--plot", "plot_figures", is_flag=True, help="Draw the paper's figures into OUTPUT/<name>/figures/.")
+def run(
+    scenarios: tuple[Path, ...],
+    output: Path,
+    overrides: tuple[str, ...],
+    check: bool,
+    quiet: bool,
+    force: bool,
+    plot_figures: bool,
+):
     """Simulate one or more scenarios; write OUTPUT/<name>/<name>.mcap and summary.json.
 
     \b
     Examples:
       ergsim run scenarios/exp1_obstacle_free.yaml
       ergsim run scenarios/exp3_wall_with_dsm.yaml --set erg.update=literal -o /tmp/runs --check
+      ergsim run scenarios/exp5_human_static_reference.yaml --plot
     """
     from ergsim.run import OutputError, run_scenario
 
@@ -155,6 +173,8 @@ def run(scenarios: tuple[Path, ...], output: Path, overrides: tuple[str, ...], c
             _fail(str(error))
         progress.close()
         _report(result, quiet, show_checks=check)
+        if plot_figures:
+            _plot_run(result, quiet)
         if result.status == "interrupted":
             click.echo("interrupted: log and summary finalised", err=True)
             sys.exit(EXIT_INTERRUPTED)
@@ -179,6 +199,40 @@ def validate(scenarios: tuple[Path, ...], overrides: tuple[str, ...]):
             f"ok: {scenario.source} ({scenario.name}: {scenario.duration:g} s, {obstacles} obstacle(s), "
             f"{len(scenario.expect)} expectation(s))"
         )
+
+
+@main.command()
+@click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False))
+@click.option(
+    "-o", "--output", type=click.Path(path_type=Path, file_okay=False), help="Folder (default: figures/ by the log)."
+)
+@click.option("--format", "fmt", type=click.Choice(["png", "svg", "pdf"]), default="png", show_default=True)
+@click.option("--figure", "names", multiple=True, help="Only these figures (repeatable); default all.")
+@click.option("--dpi", type=click.IntRange(20, 600), help="Resolution of png files (default 120).")
+def plot(logs: tuple[Path, ...], output: Path | None, fmt: str, names: tuple[str, ...], dpi: int | None):
+    """Draw the paper's figures from run logs; several logs are overlaid.
+
+    Figures: joint_references, reference_errors, dsm, end_effector, clearances, compute_time
+    (cf. the paper's Figs. 4-9, 12, 14). A figure with nothing to show is skipped.
+
+    \b
+    Examples:
+      ergsim plot outputs/exp3_wall_with_dsm/exp3_wall_with_dsm.mcap
+      ergsim plot outputs/exp2_wall_without_dsm/*.mcap outputs/exp3_wall_with_dsm/*.mcap -o /tmp/compare
+    """
+    from ergsim.plot import FIGURES, plot_logs
+
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        _fail(f"unknown figure {', '.join(unknown)}; expected one of {', '.join(FIGURES)}")
+    try:
+        drawn = plot_logs(list(logs), output, fmt, list(names) or None, dpi)
+    except ErgsimError as error:  # an empty, corrupt or missing log
+        _fail(str(error))
+    for path in drawn:
+        click.echo(str(path))
+    for name, why in drawn.skipped.items():
+        click.echo(f"skipped {name}: {why}", err=True)
 
 
 def _replay_one(path: str, output: str) -> dict:

@@ -141,3 +141,27 @@ reference:
     result = bench_scenario(load_scenario(tmp_path / "moving.yaml"))
     assert len(result.predictions) == 60
     assert result.predictions.max() >= 2  # steps were checked: q_r moved
+
+
+def test_run_with_plot_and_the_plot_command(tmp_path):
+    result = invoke("run", short_scenario(tmp_path), "-o", tmp_path / "out", "--plot")
+    assert result.exit_code == 0, result.output
+    figures = tmp_path / "out" / "short" / "figures"
+    assert "figures:" in result.output
+    assert {p.name for p in figures.iterdir()} >= {"joint_references.png", "dsm.png", "clearances.png"}
+    log = tmp_path / "out" / "short" / "short.mcap"
+    result = invoke("plot", log, log, "-o", tmp_path / "overlay", "--format", "svg", "--figure", "dsm")
+    assert result.exit_code == 0, result.output
+    assert result.output.strip() == str(tmp_path / "overlay" / "dsm.svg")
+
+
+def test_plot_of_an_empty_or_corrupt_log_exits_2(tmp_path):
+    empty = tmp_path / "empty.mcap"
+    empty.write_bytes(b"")
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_bytes(b"not an mcap file at all" * 10)
+    for bad in (empty, garbage):
+        result = invoke("plot", bad)
+        assert result.exit_code == 2
+        assert str(bad) in result.output and "error:" in result.output
+    assert invoke("plot", empty, "--figure", "nope").exit_code == 2

@@ -1,0 +1,72 @@
+"""Real short runs shared by the plot tests (nothing mocked).
+
+- ``wall``: 0.6 s, a wall with its DSM term, a joint step at 0.1 s; Δ reaches 0 at ~0.41 s
+  (the end-effector speed term predicts a violation, as in the paper's Exp. 1).
+- ``nodsm``: the same with ``obstacles.walls[0].dsm=false``, for overlays (cf. Exps. 2 vs 3).
+- ``off``: the same with the ERG off: the raw step triggers reflexes; no /erg/state.
+- ``literal``: the ERG on with eq. (12) stepped as written at 100 Hz (``erg.update=literal``):
+  too coarse a step, so reflexes fire while /erg/state is logged (DESIGN.md, numerical points).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from ergsim.log import RunLogContents, read_log
+from ergsim.run import run_scenario
+from ergsim.scenario import load_scenario
+from tests.paths import CONFIGS
+
+SCENARIO = f"""\
+name: plot_wall
+description: A 0.6 s joint step next to a wall (plot tests)
+include: {CONFIGS / "erg_paper.yaml"}
+duration: 0.6
+reference:
+  joint_steps:
+    - {{t: 0.1, q: [0.72, 0.21, 0.05, -2.47, -0.07, 2.69, 0.75]}}
+obstacles:
+  walls:
+    - {{name: wall, normal_deg: 310, d: 0.55, delta: 0.01, zeta: 0.25, kappa: 100, dsm: true}}
+"""
+
+
+@dataclass
+class Run:
+    log: Path
+    contents: RunLogContents
+
+
+@dataclass
+class Runs:
+    wall: Run
+    nodsm: Run
+    off: Run
+    literal: Run
+    truncated: Run  # the first 60 % of wall's bytes
+
+
+@pytest.fixture(scope="session")
+def runs(tmp_path_factory) -> Runs:
+    directory = tmp_path_factory.mktemp("plot_runs")
+    path = directory / "plot_wall.yaml"
+    path.write_text(SCENARIO)
+    made = {}
+    for key, overrides in (
+        ("wall", []),
+        ("nodsm", ["obstacles.walls[0].dsm=false", "name=plot_wall_nodsm"]),
+        ("off", ["erg.enabled=false", "name=plot_wall_off"]),
+        ("literal", ["erg.update=literal", "name=plot_wall_literal"]),
+    ):
+        result = run_scenario(load_scenario(path, overrides), directory / "out")
+        assert result.status == "completed"
+        made[key] = Run(result.log, read_log(result.log))
+    cut = directory / "cut" / "plot_wall_cut.mcap"
+    cut.parent.mkdir()
+    data = made["wall"].log.read_bytes()
+    cut.write_bytes(data[: int(0.6 * len(data))])
+    made["truncated"] = Run(cut, read_log(cut))
+    return Runs(**made)

@@ -1,0 +1,325 @@
+"""Each figure of ergsim.plot drawn from real runs: the plotted data is the log's data, every axis
+says its unit, events and Δ = 0 stretches are marked, overlays and truncated logs work."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.colors import to_hex
+from matplotlib.figure import Figure
+
+from ergsim.plot import FIGURES, NothingToPlot, prepare
+from ergsim.plot.figures import clearances, compute_time, dsm, end_effector, joint_references, reference_errors
+from ergsim.robot import PandaDescription, Payload, RobotModel
+
+UNIT = re.compile(r"\(.+\)")
+TIME_FIGURES = ("joint_references", "reference_errors", "dsm", "end_effector", "clearances")
+
+
+def lines(ax: Axes, gid: str, label: str | None = None) -> list:
+    return [line for line in ax.get_lines() if line.get_gid() == gid and (label is None or line.get_label() == label)]
+
+
+def one_line(ax: Axes, gid: str, label: str | None = None):
+    found = lines(ax, gid, label)
+    assert len(found) == 1, f"expected one {gid!r} line labelled {label!r} on {ax.get_ylabel()!r}, got {len(found)}"
+    return found[0]
+
+
+def data_axes(figure: Figure) -> list[Axes]:
+    return [ax for ax in figure.axes if ax.get_visible()]
+
+
+def event_xs(ax: Axes, gid: str) -> np.ndarray:
+    xs = [
+        segment[0][0]
+        for c in ax.collections
+        if isinstance(c, LineCollection) and c.get_gid() == gid
+        for segment in c.get_segments()
+    ]
+    return np.sort(np.array(xs))
+
+
+def span_extent(patch) -> tuple[float, float]:
+    if hasattr(patch, "get_x"):
+        return patch.get_x(), patch.get_x() + patch.get_width()
+    xy = np.asarray(patch.get_xy())
+    return float(xy[:, 0].min()), float(xy[:, 0].max())
+
+
+def q_nearest(contents, times: np.ndarray) -> np.ndarray:
+    t, q = contents.series("/robot/joint_state", "q")
+    index = np.array([int(np.argmin(np.abs(t - s))) for s in times])
+    return q[index]
+
+
+def test_figure_names_in_order():
+    assert list(FIGURES) == [
+        "joint_references",
+        "reference_errors",
+        "dsm",
+        "end_effector",
+        "clearances",
+        "compute_time",
+    ]
+
+
+def test_figures_are_agg_and_headless():
+    """Importing ergsim.plot and drawing never touches pyplot (no global figure state, no GUI)."""
+    code = (
+        "import sys, ergsim.plot, ergsim.plot.figures as f; "
+        "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_joint_references_plot_the_logged_series(runs):
+    contents = runs.wall.contents
+    figure = joint_references([contents])
+    assert isinstance(figure.canvas, FigureCanvasAgg)
+    axes = data_axes(figure)
+    assert len(axes) == 7
+    t, q_v = contents.series("/erg/state", "q_v")
+    _, q_r = contents.series("/erg/state", "q_r")
+    ax = axes[2]  # joint 3
+    line = one_line(ax, "q_v")
+    np.testing.assert_array_equal(line.get_xdata(), t)
+    np.testing.assert_array_equal(line.get_ydata(), q_v[:, 2])
+    np.testing.assert_array_equal(one_line(ax, "q_r").get_ydata(), q_r[:, 2])
+    q_line = one_line(ax, "q")
+    times = np.asarray(q_line.get_xdata())
+    assert 0.009 < np.median(np.diff(times)) < 0.011  # the 1 kHz log plotted at 100 Hz
+    t_all, q_all = contents.series("/robot/joint_state", "q")
+    index = np.searchsorted(t_all, times)
+    np.testing.assert_array_equal(t_all[index], times)
+    np.testing.assert_array_equal(q_line.get_ydata(), q_all[index, 2])
+    assert "$q_3$ (rad)" in ax.get_ylabel()
+    # the line style tells the series apart
+    assert one_line(ax, "q").get_linestyle() == "-"
+    assert one_line(ax, "q_r").get_linestyle() != one_line(ax, "q_v").get_linestyle() != "-"
+
+
+def test_reference_errors_are_the_norms(runs):
+    contents = runs.wall.contents
+    top, bottom = data_axes(reference_errors([contents]))
+    t, q_r = contents.series("/erg/state", "q_r")
+    _, q_v = contents.series("/erg/state", "q_v")
+    line = one_line(top, "qr_qv")
+    np.testing.assert_array_equal(line.get_xdata(), t)
+    np.testing.assert_allclose(line.get_ydata(), np.linalg.norm(q_r - q_v, axis=1))
+    expected = np.linalg.norm(q_r - q_nearest(contents, t), axis=1)
+    np.testing.assert_allclose(one_line(bottom, "qr_q").get_ydata(), expected)
+    assert "‖$q_r − q_v$‖ (rad)" in top.get_ylabel() and "(rad)" in bottom.get_ylabel()
+
+
+def test_dsm_lines_shading_and_scale(runs):
+    contents = runs.wall.contents
+    figure = dsm([contents])
+    delta_ax, *term_axes = data_axes(figure)
+    t, delta = contents.series("/erg/state", "delta")
+    line = one_line(delta_ax, "delta")
+    np.testing.assert_array_equal(line.get_xdata(), t)
+    np.testing.assert_array_equal(line.get_ydata(), delta)
+    assert delta_ax.get_ylabel() == "Δ (–)"
+    names = list(contents.messages["/erg/state"][0]["delta_terms"])
+    assert len(term_axes) == len(names)
+    lowest = np.inf
+    for name, ax in zip(names, term_axes, strict=True):
+        _, values = contents.series("/erg/state", f"delta_terms.{name}")
+        np.testing.assert_array_equal(one_line(ax, f"term:{name}").get_ydata(), values)
+        assert ax.get_ylabel() == "κ·margin (–)"
+        lowest = min(lowest, np.nanmin(values))
+    # Δ hits 0 in this run (a term goes below zero); those terms stay visible, nothing is clipped at 0
+    assert (delta <= 0).any() and lowest < 0
+    assert delta_ax.get_yscale() == "symlog"
+    for ax in [delta_ax, *term_axes]:
+        assert ax.get_ylim()[0] < lowest
+    # the Δ = 0 stretches are shaded on every axis and cover exactly the ticks with Δ = 0
+    zero_ticks = t[delta <= 0]
+    for ax in [delta_ax, *term_axes]:
+        spans = [span_extent(p) for p in ax.patches if p.get_gid() == "delta_zero"]
+        assert spans, f"no Δ = 0 shading on {ax.get_title(loc='left')!r}"
+        covered = np.zeros(t.size, dtype=bool)
+        for start, end in spans:
+            covered |= (t >= start - 1e-9) & (t < end - 1e-9)
+        np.testing.assert_array_equal(covered, delta <= 0)
+        assert min(s for s, _ in spans) == pytest.approx(zero_ticks[0])
+    legend_texts = [text.get_text() for legend in figure.legends for text in legend.get_texts()]
+    assert any("Δ = 0" in text for text in legend_texts)
+
+
+def test_dsm_without_zero_stretch_has_no_shading(runs):
+    """A log cut before Δ reaches 0 (at ~0.41 s) shows no Δ = 0 shading."""
+    contents = runs.truncated.contents
+    _, delta = contents.series("/erg/state", "delta")
+    assert delta.size and not (delta <= 0).any()
+    figure = dsm([contents])
+    assert not [p for ax in figure.axes for p in ax.patches if p.get_gid() == "delta_zero"]
+
+
+def test_end_effector_is_forward_kinematics_of_the_log(runs):
+    contents = runs.wall.contents
+    x_ax, y_ax, z_ax = data_axes(end_effector([contents]))
+    # the scenario's robot: the paper's Panda, hand replaced by 2.5 kg on the flange (Sec. V-A)
+    robot = RobotModel(PandaDescription(hand=False, payload=Payload(2.5, [0.0, 0.0, 0.05])))
+    line = one_line(z_ax, "p_e:z")
+    times = np.asarray(line.get_xdata())
+    expected = np.array([robot.joint_points(q)[-1][2] for q in q_nearest(contents, times)])
+    np.testing.assert_allclose(line.get_ydata(), expected, atol=1e-12)
+    t, q_v = contents.series("/erg/state", "q_v")
+    line = one_line(x_ax, "p_e_v:x")
+    np.testing.assert_array_equal(line.get_xdata(), t)
+    np.testing.assert_allclose(line.get_ydata(), [robot.joint_points(q)[-1][0] for q in q_v], atol=1e-12)
+    assert one_line(y_ax, "p_e_r:y") is not None
+    assert [ax.get_ylabel() for ax in (x_ax, y_ax, z_ax)] == ["$p_{e,x}$ (m)", "$p_{e,y}$ (m)", "$p_{e,z}$ (m)"]
+
+
+def test_clearances_plot_the_wall_and_the_limits(runs):
+    contents = runs.wall.contents
+    axes = data_axes(clearances([contents]))
+    wall_ax = axes[0]
+    t, clearance = contents.series("/constraints/clearance", "obstacles.wall.clearance")
+    _, mesh = contents.series("/constraints/clearance", "obstacles.wall.mesh_clearance")
+    line = one_line(wall_ax, "clearance:wall")
+    np.testing.assert_array_equal(line.get_xdata(), t)
+    np.testing.assert_array_equal(line.get_ydata(), clearance)
+    np.testing.assert_array_equal(one_line(wall_ax, "mesh_clearance:wall").get_ydata(), mesh)
+    assert not lines(wall_ax, "perceived_clearance:wall")  # a static wall: no perceived clearance
+    assert wall_ax.get_ylabel() == "clearance (m)" and wall_ax.get_title(loc="left") == "wall"
+    units = {ax.get_ylabel() for ax in axes[1:]}
+    assert {"margin (rad)", "margin (rad/s)"} <= units
+    _, speed = contents.series("/constraints/clearance", "limits.joint_velocity")
+    speed_ax = next(ax for ax in axes if ax.get_ylabel() == "margin (rad/s)")
+    np.testing.assert_array_equal(one_line(speed_ax, "limit:joint_velocity").get_ydata(), speed)
+    for ax in axes:  # the constraint boundary on each axis
+        boundary = one_line(ax, "boundary")
+        assert set(boundary.get_ydata()) == {0.0}
+
+
+def test_compute_time_bars_are_mean_and_histogram_is_percent(runs):
+    contents = runs.wall.contents
+    bars_ax, hist_ax = data_axes(compute_time([contents]))
+    for part in ("nf", "prediction", "margins", "safeguard", "total"):
+        _, values = contents.series("/erg/state", f"compute_ms.{part}")
+        (bar,) = [p for p in bars_ax.patches if p.get_gid() == f"mean:{part}"]
+        assert bar.get_height() == pytest.approx(values.mean())
+    assert [t.get_text() for t in bars_ax.get_xticklabels()] == ["NF", "prediction", "margins", "safeguard", "total"]
+    assert bars_ax.get_ylabel() == "compute time (ms)"
+    assert hist_ax.get_xlabel().endswith("(ms)")
+    heights = [p for p in hist_ax.patches if p.get_gid() == "hist:total"]
+    assert heights  # one step patch per log
+
+
+@pytest.mark.parametrize("name", list(FIGURES))
+def test_every_axis_says_its_unit(runs, name):
+    """Every y axis has a unit in parentheses; every x axis has one too, on itself or on the
+    bottom axis it shares x with ("t (s)"), except the categorical axis of the Fig. 14 bars."""
+    figure = FIGURES[name]([runs.wall.contents])
+    for ax in data_axes(figure):
+        assert UNIT.search(ax.get_ylabel()), f"{name}: y label {ax.get_ylabel()!r} has no unit"
+        siblings = ax.get_shared_x_axes().get_siblings(ax)
+        xlabels = [other.get_xlabel() for other in siblings if other.get_xlabel()]
+        if name == "compute_time" and ax.get_xticklabels() and ax.get_xticklabels()[0].get_text() == "NF":
+            assert ax.get_xlabel()
+            continue
+        assert any(UNIT.search(label) for label in xlabels), f"{name}: no x unit for {ax.get_ylabel()!r}"
+        if name in TIME_FIGURES:
+            assert "t (s)" in xlabels
+
+
+def event_times(contents, kind: str) -> np.ndarray:
+    return np.sort([e["t"] for e in contents.messages["/events"] if e["kind"] == kind])
+
+
+@pytest.mark.parametrize(
+    ("run", "name"),
+    [("literal", name) for name in TIME_FIGURES] + [("off", name) for name in TIME_FIGURES if name != "dsm"],
+)
+def test_reference_changes_and_reflexes_on_every_time_axis(runs, run, name):
+    """The literal update (ERG on) and the ERG-off run both trigger reflexes after the step."""
+    contents = getattr(runs, run).contents
+    changes, reflexes = event_times(contents, "reference_change"), event_times(contents, "reflex")
+    assert changes.size and reflexes.size
+    figure = FIGURES[name]([contents])
+    axes = data_axes(figure)
+    assert axes
+    for ax in axes:
+        np.testing.assert_allclose(event_xs(ax, "reference_change"), changes)
+        np.testing.assert_allclose(event_xs(ax, "reflex"), reflexes)
+    legend_texts = [text.get_text() for legend in figure.legends for text in legend.get_texts()]
+    assert "reference change" in legend_texts
+    assert any(text.startswith("reflex (") for text in legend_texts)
+
+
+def test_erg_off_run(runs):
+    contents = runs.off.contents
+    assert "/erg/state" not in contents.messages or not contents.messages["/erg/state"]
+    for function in (dsm, compute_time):
+        with pytest.raises(NothingToPlot):
+            function([contents])
+    figure = joint_references([contents])
+    ax = data_axes(figure)[0]
+    assert not lines(ax, "q_v")
+    q_r = one_line(ax, "q_r")  # rebuilt from the scenario's joint steps
+    times, values = np.asarray(q_r.get_xdata()), np.asarray(q_r.get_ydata())
+    assert np.allclose(values[times < 0.1], 0.0) and np.allclose(values[times >= 0.1], 0.72)
+    assert "ERG off" in figure.get_suptitle()
+
+
+def test_overlay_two_logs(runs):
+    both = [runs.wall.contents, runs.nodsm.contents]
+    for function in (joint_references, dsm, clearances):
+        figure = function(both)
+        ax = data_axes(figure)[0]
+        gid = {"joint_references": "q", "dsm": "delta", "clearances": "clearance:wall"}[function.__name__]
+        colours = {to_hex(one_line(ax, gid, label).get_color()) for label in ("plot_wall", "plot_wall_nodsm")}
+        assert len(colours) == 2
+        legend_texts = [text.get_text() for legend in figure.legends for text in legend.get_texts()]
+        assert "plot_wall" in legend_texts and "plot_wall_nodsm" in legend_texts
+        assert "plot_wall vs plot_wall_nodsm" in figure.get_suptitle()
+    # the wall term is only in the first log's DSM: its axis says so
+    figure = dsm(both)
+    wall_ax = next(ax for ax in data_axes(figure) if ax.get_title(loc="left").startswith("wall"))
+    assert one_line(wall_ax, "term:wall", "plot_wall") and not lines(wall_ax, "term:wall", "plot_wall_nodsm")
+    assert "not in the DSM of plot_wall_nodsm" in wall_ax.get_title(loc="left")
+
+
+def test_same_scenario_twice_gets_two_labels(runs):
+    labels = [log.label for log in prepare([runs.wall.contents, runs.wall.contents])]
+    assert len(set(labels)) == 2 and all(label.startswith("plot_wall") for label in labels)
+
+
+@pytest.mark.parametrize("name", list(FIGURES))
+def test_titles_name_scenario_and_paper_figure(runs, name):
+    title = FIGURES[name]([runs.wall.contents]).get_suptitle()
+    assert "plot_wall" in title and re.search(r"cf\. paper Figs?\. \d", title)
+
+
+@pytest.mark.parametrize("name", list(FIGURES))
+def test_truncated_log_plots_what_it_holds(runs, name):
+    contents = runs.truncated.contents
+    assert not contents.complete
+    if name == "clearances" and not contents.messages.get("/constraints/clearance"):
+        pytest.skip("the cut kept no clearance message")
+    figure = FIGURES[name]([contents])
+    assert "(cut short)" in figure.get_suptitle()
+    if name in TIME_FIGURES:
+        data = [line for ax in figure.axes for line in ax.get_lines() if line.get_gid() != "boundary"]
+        end = max(line.get_xdata()[-1] for line in data if len(line.get_xdata()))
+        full = runs.wall.contents.messages["/robot/joint_state"][-1]["t"]
+        assert 0.0 < end < full
+        assert figure.axes[0].get_xlim()[1] < full
+
+
+def test_a_run_that_did_not_complete_says_so(runs):
+    interrupted = replace(runs.wall.contents, status="interrupted")
+    assert "plot_wall (interrupted)" in joint_references([interrupted]).get_suptitle()
+    assert "(cut short)" not in dsm([runs.wall.contents]).get_suptitle()
