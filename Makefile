@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test lint bench clean
+.PHONY: setup run test lint bench docs clean
 
 setup: $(STAMP)
 
@@ -15,9 +15,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# A paper experiment (Exp. 3, the wall with its DSM): log and summary under outputs/.
+# A paper experiment (Exp. 3, the wall with its DSM): log, summary and figures under outputs/.
 run: setup
-	$(BIN)/ergsim run scenarios/exp3_wall_with_dsm.yaml
+	$(BIN)/ergsim run scenarios/exp3_wall_with_dsm.yaml --plot
 
 lint: setup
 	$(BIN)/ruff check .
@@ -30,6 +30,18 @@ test: lint
 
 bench: setup
 	$(BIN)/ergsim bench
+
+# The README's figures (docs/figures/*.png): Exp. 1, 3 and 5 re-run and drawn at a small size.
+DOCS_RUNS := outputs/docs
+docs: setup
+	$(BIN)/ergsim run scenarios/exp1_obstacle_free.yaml scenarios/exp3_wall_with_dsm.yaml \
+	  scenarios/exp5_human_static_reference.yaml -o $(DOCS_RUNS) --quiet
+	$(BIN)/ergsim plot $(DOCS_RUNS)/exp1_obstacle_free/exp1_obstacle_free.mcap -o docs/figures/exp1 --dpi 60 \
+	  --figure joint_references --figure dsm
+	$(BIN)/ergsim plot $(DOCS_RUNS)/exp3_wall_with_dsm/exp3_wall_with_dsm.mcap -o docs/figures/exp3 --dpi 60 \
+	  --figure clearances --figure end_effector
+	$(BIN)/ergsim plot $(DOCS_RUNS)/exp5_human_static_reference/exp5_human_static_reference.mcap \
+	  -o docs/figures/exp5 --dpi 60 --figure clearances --figure dsm
 
 clean:
 	rm -rf $(VENV) build *.egg-info
