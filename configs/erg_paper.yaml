@@ -6,7 +6,11 @@ erg:
   update: safeguarded        # or literal: eq. (12) as written (see README, "The discrete update")
   eta: 0.05                  # rad, attraction smoothing, eq. (14)
   prediction: {dt: 0.002, steps: 100}               # s, and samples: a 200 ms horizon
+  # Terminal sets after the 200 ms horizon: the paper's energy bound (41), and Gamma(q_v), which keeps
+  # the arm off static obstacles (docs/terminal-clearance.md). [energy] alone is the paper's method.
+  terminal: [energy, clearance]
   terminal_energy: {e_term: 12.0, kappa: 7.5}       # J; eq. (41)
+  terminal_clearance: {kappa: 7.5}                  # on Gamma(q_v) - V, J
   torque: {kappa: 9.0}                              # eq. (34)
   joint_position: {kappa: 115.0, delta: 0.1, zeta: 0.15}   # delta, zeta in rad; eqs. (16), (35)
   joint_velocity: {kappa: 70.0}                     # eq. (36)

@@ -17,6 +17,7 @@ from ergsim.erg.constraints import (
     JointVelocityConstraint,
     ObstacleConstraint,
     SphereConstraint,
+    TerminalClearanceConstraint,
     TerminalEnergyConstraint,
     TorqueConstraint,
     WallConstraint,
@@ -94,9 +95,19 @@ def build_limit_constraints(scenario: Scenario, limits: PandaLimits) -> list[Con
         built.append(
             EEVelocityConstraint(limits.ee_linear_speed_max, limits.ee_angular_speed_max, erg.ee_velocity.kappa)
         )
-    if erg.terminal_energy.enabled:
+    if erg.terminal_energy.enabled and "energy" in erg.terminal:
         built.append(TerminalEnergyConstraint(erg.terminal_energy.e_term, erg.terminal_energy.kappa))
     return built
+
+
+def build_terminal_clearance(
+    scenario: Scenario, robot: RobotModel, static: list[ObstacleConstraint]
+) -> list[Constraint]:
+    """Γ(q_v) over the static obstacles in the DSM, if ``clearance`` is a terminal set."""
+    in_dsm = [obstacle for obstacle in static if obstacle.dsm]
+    if "clearance" not in scenario.erg.terminal or not in_dsm:
+        return []
+    return [TerminalClearanceConstraint(robot, scenario.robot.kp, in_dsm, scenario.erg.terminal_clearance_kappa)]
 
 
 def build_world(scenario: Scenario) -> World:
@@ -135,7 +146,11 @@ def build_world(scenario: Scenario) -> World:
             robot,
             scenario.robot.kp,
             scenario.robot.kd,
-            [*build_limit_constraints(scenario, limits), *obstacles],
+            [
+                *build_limit_constraints(scenario, limits),
+                *build_terminal_clearance(scenario, robot, static),
+                *obstacles,
+            ],
             eta=erg.eta,
             rate=scenario.rates.erg,
             prediction_dt=erg.prediction.dt,

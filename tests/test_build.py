@@ -13,7 +13,7 @@ def test_exp3_world_has_the_papers_parameters():
     world = build_world(load_scenario(SCENARIOS / "exp3_wall_with_dsm.yaml"))
     governor = world.governor
     names = [c.name for c in governor.constraints]
-    assert names == ["torque", "joint_position", "joint_velocity", "terminal_energy", "wall"]
+    assert names == ["torque", "joint_position", "joint_velocity", "terminal_energy", "terminal_clearance", "wall"]
     assert not any(isinstance(c, EEVelocityConstraint) for c in governor.constraints)  # ee_velocity disabled
     (wall,) = world.obstacles
     assert isinstance(wall, WallConstraint) and wall.dsm
@@ -31,3 +31,17 @@ def test_erg_off_and_overrides():
     assert world.governor is None
     world = build_world(load_scenario(SCENARIOS / "exp1_obstacle_free.yaml", ["erg.update=literal", "rates.erg=1000"]))
     assert world.governor.update_mode == "literal" and world.governor.period == 0.001
+
+
+def test_terminal_sets_switch():
+    path = SCENARIOS / "exp3_wall_with_dsm.yaml"
+    paper = build_world(load_scenario(path, ["erg.terminal=[energy]"])).governor
+    assert [c.name for c in paper.constraints][-2:] == ["terminal_energy", "wall"]
+    clearance_only = build_world(load_scenario(path, ["erg.terminal=[clearance]"])).governor
+    names = [c.name for c in clearance_only.constraints]
+    assert "terminal_energy" not in names and "terminal_clearance" in names
+    (gamma,) = [c for c in clearance_only.constraints if c.name == "terminal_clearance"]
+    assert [o.name for o in gamma.obstacles] == ["wall"] and gamma.kappa == 7.5
+    # An obstacle left out of the DSM is left out of the terminal set too (Exp. 2's wall).
+    exp2 = build_world(load_scenario(SCENARIOS / "exp2_wall_without_dsm.yaml")).governor
+    assert "terminal_clearance" not in [c.name for c in exp2.constraints]

@@ -154,7 +154,9 @@ class PredictionSpec(_Value):
 class ErgSpec(_Value):
     """The governor, eq. (12). ``enabled`` false: q_v = q_r. ``update``: ``"safeguarded"`` or
     ``"literal"``; ``eta`` (rad): attraction smoothing, eq. (14); ``max_halvings``: bisection
-    steps of the safeguarded update; ``safeguard_dt`` (s) or None; ``prediction``; the terms.
+    steps of the safeguarded update; ``safeguard_dt`` (s) or None; ``prediction``;
+    ``terminal``: the terminal sets used (``energy``: eq. 41, if its term is enabled too;
+    ``clearance``: Γ(q_v) with gain ``terminal_clearance_kappa``); the terms.
 
     When ``enabled`` is false the block may be partial: absent values are None and absent terms
     are ``TermSpec(enabled=False, kappa=None)``.
@@ -166,6 +168,8 @@ class ErgSpec(_Value):
     max_halvings: int
     safeguard_dt: float | None
     prediction: PredictionSpec | None
+    terminal: tuple[str, ...]
+    terminal_clearance_kappa: float | None
     terminal_energy: TermSpec
     torque: TermSpec
     joint_position: TermSpec
@@ -374,6 +378,27 @@ _TERMS = {
     "ee_velocity": {"enabled": _ENABLED, "kappa": _KAPPA},
 }
 
+
+class _TerminalSets(Field):
+    """``erg.terminal``: which terminal sets bound the arm after the horizon, a non-empty list of
+    ``energy`` (the paper's E_term, eq. 41) and ``clearance`` (Γ(q_v): the arm cannot reach a
+    static obstacle; ergsim.erg.constraints.terminal_clearance)."""
+
+    CHOICES = ("energy", "clearance")
+
+    def read(self, report: Report, path: KeyPath, raw: object, demand: bool) -> tuple[Any, Any]:
+        if isinstance(raw, str):
+            raw = [raw]
+        if not isinstance(raw, list) or not raw or not all(isinstance(item, str) for item in raw):
+            report.error(path, f"expected a list of terminal sets ({', '.join(self.CHOICES)}), got {show(raw)}")
+            return BAD, raw
+        unknown = [item for item in raw if item not in self.CHOICES]
+        if unknown:
+            report.error(path, f"unknown terminal set {unknown[0]!r}{suggest(unknown[0], self.CHOICES)}")
+            return BAD, raw
+        return tuple(dict.fromkeys(raw)), list(dict.fromkeys(raw))
+
+
 _ERG: dict[str, Field] = {
     "enabled": _ENABLED,
     "update": String("safeguarded", choices=("safeguarded", "literal")),
@@ -381,6 +406,8 @@ _ERG: dict[str, Field] = {
     "max_halvings": Integer(10, ge=0),
     "safeguard_dt": Number(None, gt=0, nullable=True),
     "prediction": Block({"dt": Number(gt=0), "steps": Integer(ge=1)}, REQUIRED, hint=" (e.g. {dt: 0.002, steps: 100})"),
+    "terminal": _TerminalSets(["energy", "clearance"]),
+    "terminal_clearance": Block({"kappa": Number(7.5, gt=0)}),
     **{name: Block(table, REQUIRED, switch="enabled", hint=_TERM_HINT) for name, table in _TERMS.items()},
 }
 
@@ -843,6 +870,9 @@ def _robot(v: dict[str, Any]) -> RobotSpec:
 
 def _erg(v: dict[str, Any]) -> ErgSpec:
     prediction = None if v["prediction"] is None else PredictionSpec(**v["prediction"])
+    clearance = v["terminal_clearance"]
+    v = {key: value for key, value in v.items() if key != "terminal_clearance"}
+    v["terminal_clearance_kappa"] = None if clearance is None else clearance["kappa"]
     terms = {
         name: TermSpec(enabled=False, kappa=None) if v[name] is None else TermSpec(**v[name]) for name in TERM_NAMES
     }

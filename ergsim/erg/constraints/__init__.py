@@ -6,6 +6,7 @@ from ergsim.erg.constraints.ee_velocity import EEVelocityConstraint
 from ergsim.erg.constraints.joint_position import JointPositionConstraint
 from ergsim.erg.constraints.joint_velocity import JointVelocityConstraint
 from ergsim.erg.constraints.sphere import SphereConstraint
+from ergsim.erg.constraints.terminal_clearance import TerminalClearanceConstraint
 from ergsim.erg.constraints.terminal_energy import TerminalEnergyConstraint
 from ergsim.erg.constraints.torque import TorqueConstraint
 from ergsim.erg.constraints.wall import WallConstraint
@@ -18,6 +19,7 @@ __all__ = [
     "JointVelocityConstraint",
     "ObstacleConstraint",
     "SphereConstraint",
+    "TerminalClearanceConstraint",
     "TerminalEnergyConstraint",
     "TorqueConstraint",
     "WallConstraint",

@@ -110,11 +110,14 @@ class ObstacleConstraint(Constraint):
         right inverse of J_p and, in about 0.2 % of random cases, lowers the clearance it
         should raise; J_p J_p† is a projector, so this form never does.)
         """
+        amplitude = self._amplitude(clearances)
+        if not np.any(amplitude):  # out of the influence margin: no Jacobians needed
+            return np.zeros((amplitude.shape[0], config.q.shape[0]))
         lam = lam[:, None, None]
         jacobians = config.jacobians
         interpolated = (1.0 - lam) * jacobians[:-1] + lam * jacobians[1:]
         pinvs = np.linalg.pinv(interpolated, rcond=1e-9)
-        return self._amplitude(clearances)[:, None] * self._unit_joint_direction(pinvs, directions)
+        return amplitude[:, None] * self._unit_joint_direction(pinvs, directions)
 
     def _unit_joint_direction(self, pinvs: np.ndarray, directions: np.ndarray) -> np.ndarray:
         """J† v / max(‖J† v‖, η) of eqs. (20), (24), (28), for stacks (m, n, 3) and (m, 3)."""

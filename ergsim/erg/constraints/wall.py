@@ -53,6 +53,8 @@ class WallConstraint(ObstacleConstraint):
     def repulsion_terms(self, config: Configuration) -> np.ndarray:
         amplitude = self._amplitude(self.clearances(config.points))
         amplitude[0] = 0.0  # the base joint p_1 is left out, eq. (22)
+        if not np.any(amplitude):  # out of the influence margin: no Jacobians needed
+            return np.zeros((amplitude.shape[0], config.q.shape[0]))
         pinvs = config.jacobian_pinvs
         directions = np.broadcast_to(-self.normal, (pinvs.shape[0], 3))
         return amplitude[:, None] * self._unit_joint_direction(pinvs, directions)
