@@ -220,6 +220,11 @@ class Governor:
         """
         constraints = self.dsm_constraints
         current = [c.steady_state_margin(config) for c in constraints]
+        smallest = 0.5**self.max_halvings
+        if not self._field_points_on(self.robot.configuration(self.q_v + smallest * step), q_r, step):
+            # The field turns back within the smallest step: q_v sits at its balance point in this
+            # direction, and no fraction can pass condition 2 without jumping over it.
+            return 0.0, 0
         fraction = 1.0
         predictions = 0
         for _ in range(self.max_halvings + 1):
