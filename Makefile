@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test lint bench docs clean
+.PHONY: setup run test lint bench docs campaign clean
 
 setup: $(STAMP)
 
@@ -23,10 +23,12 @@ lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-# Lint, the whole suite, then the paper's experiments replayed against their claims.
+# Lint, the whole suite, the paper's experiments replayed against their claims, and 20 random
+# static-obstacle scenes that must not be violated with the default terminal set.
 test: lint
 	$(BIN)/python -m pytest
 	$(BIN)/ergsim replay scenarios -j 2
+	$(BIN)/ergsim campaign -n 20 -j 2 --terminal default --quiet -o outputs/campaign-test
 
 bench: setup
 	$(BIN)/ergsim bench
@@ -42,6 +44,11 @@ docs: setup
 	  --figure clearances --figure end_effector
 	$(BIN)/ergsim plot $(DOCS_RUNS)/exp5_human_static_reference/exp5_human_static_reference.mcap \
 	  -o docs/figures/exp5 --dpi 60 --figure clearances --figure dsm
+
+# 500 random scenes, the paper's terminal set against ergsim's (about 1.5 h on 2 cores); the table
+# goes into the README.
+campaign: setup
+	$(BIN)/ergsim campaign -n 500 -j 2 --terminal both --quiet -o outputs/campaign500
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -358,6 +358,130 @@ def bench(scenarios: tuple[Path, ...], duration: float | None, overrides: tuple[
         )
 
 
+@main.command()
+@click.option("-n", "--scenes", type=click.IntRange(min=1), default=20, show_default=True, help="Random scenes.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the first scene.")
+@click.option(
+    "--terminal",
+    type=click.Choice(["both", "default", "paper"]),
+    default="both",
+    show_default=True,
+    help="Terminal sets: default = [energy, clearance], paper = [energy], both = compare them.",
+)
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True, help="Runs at once.")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path, file_okay=False),
+    default=DEFAULT_OUTPUT / "campaign",
+    show_default=True,
+    help="Folder for campaign.jsonl, table.md and --case runs.",
+)
+@click.option("--case", "case_seed", type=click.IntRange(min=0), help="Re-run one case from its seed, with a log.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress lines.")
+def campaign(scenes: int, seed: int, terminal: str, jobs: int, output: Path, case_seed: int | None, quiet: bool):
+    """Randomized static-obstacle scenes: are walls, spheres and cylinders ever violated?
+
+    Each scene (from its seed alone) puts 1-3 obstacles across the joint-space path between
+    two random configurations, with a random influence margin (0.03-0.4 m) and ERG rate
+    (100 Hz or 1 kHz), and runs it with the paper's terminal set [energy] and/or ergsim's
+    default [energy, clearance]. Writes one JSON line per run (campaign.jsonl) and a table;
+    exits 1 if a run with the default terminal set violates an obstacle by more than 0.5 mm.
+
+    \b
+    Examples:
+      ergsim campaign -n 20 -j 2
+      ergsim campaign --case 17 --terminal paper     # re-run one case with a log to plot
+    """
+    import json as json_module
+
+    from ergsim import campaign as campaigns
+
+    terminals = ["paper", "default"] if terminal == "both" else [terminal]
+    if case_seed is not None:
+        _campaign_case(case_seed, terminals, output)
+        return
+    output.mkdir(parents=True, exist_ok=True)
+    lines = output / "campaign.jsonl"
+    seeds = list(range(seed, seed + scenes))
+    total = len(seeds) * len(terminals)
+    click.echo(f"campaign: {scenes} scene(s) x {len(terminals)} terminal set(s), {jobs} job(s) -> {lines}", err=True)
+    done = []
+    partial = lines.with_name(lines.name + ".partial")
+    with partial.open("w") as sink:
+
+        def record(result: dict) -> None:
+            done.append(result)
+            sink.write(json_module.dumps(result) + "\n")
+            sink.flush()
+            if not quiet:
+                violation = result.get("max_violation")
+                shown = f"{1e3 * violation:.2f} mm" if violation is not None else result.get("error", "?")
+                click.echo(f"  [{len(done)}/{total}] seed {result['seed']} {result['terminal']}: {shown}", err=True)
+
+        try:
+            results = campaigns.run_campaign(seeds, terminals, jobs, record)
+        except KeyboardInterrupt:
+            click.echo(f"interrupted: {len(done)} run(s) kept in {partial}", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+    partial.replace(lines)
+    rows = campaigns.table(results)
+    text = _campaign_table(rows, scenes, seed)
+    (output / "table.md").write_text(text + "\n")
+    click.echo(text)
+    failed_default = [r for r in results if r["terminal"] == "default" and r.get("status") != "completed"]
+    violated_default = [
+        r for r in results if r["terminal"] == "default" and r.get("max_violation", 0.0) > campaigns.VIOLATION_TOLERANCE
+    ]
+    for r in violated_default:
+        click.echo(f"VIOLATION: seed {r['seed']} ({1e3 * r['max_violation']:.2f} mm) with the default set", err=True)
+    sys.exit(EXIT_FAILED if violated_default or failed_default else EXIT_OK)
+
+
+def _campaign_table(rows: list[dict], scenes: int, seed: int) -> str:
+    header = (
+        "| terminal set | runs | violations > 0.5 mm | worst (mm) | reached | median time to reach (s) "
+        "| median Δ = 0 share | runs with limit violations |"
+    )
+    lines = [
+        f"Campaign: {scenes} scenes from seed {seed}.",
+        "",
+        header,
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {row['sets']} | {row['runs']} | {row['violations']} | {row['worst_violation_mm']:.2f} "
+            f"| {row['reached']} | {row['median_time_to_reach_s']:.2f} | {row['median_dsm_zero_fraction']:.3f} "
+            f"| {row['limit_violations']} |"
+        )
+    return "\n".join(lines)
+
+
+def _campaign_case(case_seed: int, terminals: list[str], output: Path) -> None:
+    """Write one case's scenario files and run them with logs, so they can be plotted."""
+    import yaml as yaml_module
+
+    from ergsim import campaign as campaigns
+    from ergsim.run import OutputError, run_scenario
+    from ergsim.scenario import load_scenario
+
+    case = campaigns.generate(case_seed)
+    output.mkdir(parents=True, exist_ok=True)
+    for terminal in terminals:
+        name = f"case_{case_seed}_{terminal}"
+        path = output / f"{name}.yaml"
+        if path.exists() and not path.read_text().startswith("# ergsim campaign case"):
+            _fail(f"{path}: exists and was not written by ergsim campaign; choose another -o")
+        document = case.scenario(campaigns.TERMINAL_SETS[terminal], name)
+        path.write_text("# ergsim campaign case\n" + yaml_module.safe_dump(document, sort_keys=False))
+        try:
+            result = run_scenario(load_scenario(path), output)
+        except OutputError as error:
+            _fail(str(error))
+        _report(result, quiet=False, show_checks=False)
+
+
 def entry() -> None:
     """Console entry point: library errors that escape become exit code 2 with their message."""
     try:

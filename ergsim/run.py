@@ -489,6 +489,83 @@ def _write_json(path: Path, data: dict) -> None:
     os.replace(partial, path)
 
 
+class NullLog:
+    """Stands in for :class:`RunLog` when only the numbers are wanted (campaigns, benchmarks)."""
+
+    def _ignore(self, *args: object, **kwargs: object) -> None:
+        return None
+
+    joint_state = erg_state = clearance = event = scene = transforms = close = _ignore
+
+
+def _simulate(
+    scenario: Scenario,
+    world: World,
+    plant: PyBulletPlant,
+    log: RunLog | NullLog,
+    mesh: MeshClearance | None,
+    progress: Callable[[float], None] | None,
+    observers: tuple = (),
+) -> tuple[dict, str]:
+    """Run the closed loop with a recorder; return (summary, status). Never raises for a
+    failure inside the loop: it becomes status ``failed`` with the error in the summary."""
+    erg_every = round(scenario.rates.control / scenario.rates.erg)
+    recorder = RunRecorder(scenario, world, plant, log, mesh, erg_every, progress)
+    loop = ClosedLoop(
+        plant, world.controller, world.reference, world.governor, scenario.robot.halt_on_reflex, world.environment
+    )
+    error = None
+    start = time.perf_counter()
+    try:
+        with StopRequest() as stop:
+            status = loop.run(scenario.duration, (recorder, *observers), stop=stop)
+        if status == "interrupted":
+            log.event(plant.t, "interrupted", "run interrupted by the user", "error")
+        if status == "halted_by_reflex":
+            log.event(plant.t, "halted", f"halted by reflex: {loop.halted_by}", "error")
+    except KeyboardInterrupt:
+        status = "interrupted"
+        log.event(plant.t, "interrupted", "run interrupted by the user", "error")
+    except Exception as exc:  # a failed run still leaves a finalised log and a summary
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+        log.event(plant.t, "failed", error, "error")
+    wall_time = time.perf_counter() - start
+    try:
+        summary = recorder.summary(status, wall_time, error)
+    except Exception as exc:  # never leave the log unfinished because a metric failed
+        status = "failed"
+        error = f"{error}; " if error else ""
+        error += f"summary: {type(exc).__name__}: {exc}"
+        summary = {
+            "scenario": scenario.name,
+            "status": status,
+            "sim_time_s": plant.t,
+            "error": error,
+            "expectations": [],
+            "reflexes": [],
+        }
+    return summary, status
+
+
+def simulate(scenario: Scenario, observers: tuple = (), mesh: bool = False) -> dict:
+    """Simulate ``scenario`` and return its summary, writing nothing (no log, no files).
+
+    ``observers`` see every tick as the recorder does; ``mesh`` adds PyBullet's mesh clearances.
+    """
+    world = build_world(scenario)
+    plant = PyBulletPlant(
+        world.description, world.limits, dt=world.control_period, q0=scenario.robot.q0, dq0=scenario.robot.dq0
+    )
+    meshes = MeshClearance(world.description, world.true_obstacles) if mesh and world.true_obstacles else None
+    try:
+        summary, _ = _simulate(scenario, world, plant, NullLog(), meshes, None, observers)
+    finally:
+        plant.close()
+        if meshes is not None:
+            meshes.close()
+    return summary
+
+
 def run_scenario(
     scenario: Scenario,
     output_root: Path,
@@ -520,42 +597,8 @@ def run_scenario(
         obstacle_names=[o.name for o in world.true_obstacles],
         perceived_names=list(world.perceived),
     )
-    erg_every = round(scenario.rates.control / scenario.rates.erg)
-    recorder = RunRecorder(scenario, world, plant, log, mesh, erg_every, progress)
-    loop = ClosedLoop(
-        plant, world.controller, world.reference, world.governor, scenario.robot.halt_on_reflex, world.environment
-    )
-    error = None
-    start = time.perf_counter()
     try:
-        with StopRequest() as stop:
-            status = loop.run(scenario.duration, (recorder,), stop=stop)
-        if status == "interrupted":
-            log.event(plant.t, "interrupted", "run interrupted by the user", "error")
-        if status == "halted_by_reflex":
-            log.event(plant.t, "halted", f"halted by reflex: {loop.halted_by}", "error")
-    except KeyboardInterrupt:
-        status = "interrupted"
-        log.event(plant.t, "interrupted", "run interrupted by the user", "error")
-    except Exception as exc:  # a failed run still leaves a finalised log and a summary
-        status, error = "failed", f"{type(exc).__name__}: {exc}"
-        log.event(plant.t, "failed", error, "error")
-    wall_time = time.perf_counter() - start
-    try:
-        try:
-            summary = recorder.summary(status, wall_time, error)
-        except Exception as exc:  # never leave the log unfinished because a metric failed
-            status = "failed"
-            error = f"{error}; " if error else ""
-            error += f"summary: {type(exc).__name__}: {exc}"
-            summary = {
-                "scenario": scenario.name,
-                "status": status,
-                "sim_time_s": plant.t,
-                "error": error,
-                "expectations": [],
-                "reflexes": [],
-            }
+        summary, status = _simulate(scenario, world, plant, log, mesh, progress)
         summary["log"] = log_path.name
         log.close(status, jsonable(summary))
         _write_json(summary_path, summary)

@@ -32,8 +32,9 @@ expect:
     ee_angular_velocity: 0.0  # rad/s
   min_clearance: {wall: {min: 0.0}}     # m
   # The link shells (PyBullet meshes) do cross the virtual wall: the segment model is the joint
-  # axes, and delta = 0.01 m does not cover the links' ~6 cm radius (measured -5.2 cm).
-  min_mesh_clearance: {wall: {min: -0.08, max: -0.02}}   # m
+  # axes, and delta = 0.01 m does not cover the links' ~6 cm radius (measured -2.2 cm; -5.2 cm
+  # with the paper's terminal set alone, erg.terminal=[energy]).
+  min_mesh_clearance: {wall: {min: -0.06, max: 0.0}}   # m
   windows:
     - {from: 4.5, to: 5.0, max_error: {qr_q: 0.03}}      # rad: plate held in front of the wall
     - {from: 8.5, to: 9.0, max_error: {qr_q: 0.03}}      # rad: plate held near the wall

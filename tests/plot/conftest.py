@@ -6,6 +6,8 @@
 - ``off``: the same with the ERG off: the raw step triggers reflexes; no /erg/state.
 - ``literal``: the ERG on with eq. (12) stepped as written at 100 Hz (``erg.update=literal``):
   too coarse a step, so reflexes fire while /erg/state is logged (DESIGN.md, numerical points).
+- ``truncated``: the first 60 % of ``nodsm``'s bytes, cut before its Δ first reaches 0 (with the
+  wall in the DSM, the clearance terminal set holds Δ at 0 earlier).
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ class Runs:
     nodsm: Run
     off: Run
     literal: Run
-    truncated: Run  # the first 60 % of wall's bytes
+    truncated: Run  # the first 60 % of nodsm's bytes
 
 
 @pytest.fixture(scope="session")
@@ -66,7 +68,7 @@ def runs(tmp_path_factory) -> Runs:
         made[key] = Run(result.log, read_log(result.log))
     cut = directory / "cut" / "plot_wall_cut.mcap"
     cut.parent.mkdir()
-    data = made["wall"].log.read_bytes()
+    data = made["nodsm"].log.read_bytes()
     cut.write_bytes(data[: int(0.6 * len(data))])
     made["truncated"] = Run(cut, read_log(cut))
     return Runs(**made)

@@ -1,0 +1,332 @@
+"""A randomized campaign of static-obstacle scenes: are static obstacles ever violated?
+
+Each case is drawn from its seed alone (so any case can be re-run from it):
+
+- a start and a target configuration, uniformly inside the joint range (0.25 rad in from the
+  limits), 0.6 to 2.0 rad apart;
+- 1 to 3 obstacles (walls, spheres, cylinders) placed across the straight joint-space path
+  between them: each on a point of the arm's links at some configuration along that path
+  (so the arm must go around or stop), never containing the start (its segment clearance is
+  at least δ + 2 cm); where an obstacle covers the target's arm, the target is steady-state
+  inadmissible and the ERG must settle on an approximation;
+- an influence margin ζ uniform in [0.03, 0.4] m for all obstacles (δ = 0.01 m, κ = 100 for
+  walls and 150 for spheres and cylinders, the paper's), and an ERG rate of 100 Hz or 1 kHz.
+
+Each case runs with every terminal set compared (``[energy]``, the paper's, and
+``[energy, clearance]``, ergsim's default) on the paper's robot and ERG parameters. Per run:
+the largest obstacle violation and least clearance (segment model, every 1 ms), the time the
+robot takes to come — and stay — within 0.02 rad of where q_v ends (the reference, or its
+steady-state approximation when the reference is inadmissible), the fraction of ERG ticks with
+Δ = 0, and the limit violations.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tempfile
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
+
+#: The terminal sets a campaign compares, by the name used in tables and JSON lines.
+TERMINAL_SETS = {"paper": ("energy",), "default": ("energy", "clearance")}
+#: A violation larger than this counts (m): the tolerance of the paper's wall experiments.
+VIOLATION_TOLERANCE = 0.0005
+#: "Reached": within this of where q_v ends, rad.
+REACHED_WITHIN = 0.02
+DURATION = 4.0  # s per case
+STEP_TIME = 0.1  # s: q_r jumps from the start to the target
+DELTA = 0.01  # m
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+_ROBOT: RobotModel | None = None
+
+
+def _robot() -> RobotModel:
+    global _ROBOT
+    if _ROBOT is None:  # the paper's Panda: no hand, 2.5 kg at the flange
+        _ROBOT = RobotModel(PandaDescription(hand=False, payload=Payload(2.5, [0.0, 0.0, 0.05])))
+    return _ROBOT
+
+
+@dataclass(frozen=True)
+class Case:
+    """One random scene. Angles in rad, lengths in m, the ERG rate in Hz."""
+
+    seed: int
+    start: tuple[float, ...]
+    target: tuple[float, ...]
+    zeta: float
+    erg_rate: float
+    walls: tuple[dict, ...]
+    spheres: tuple[dict, ...]
+    cylinders: tuple[dict, ...]
+    target_admissible: bool
+
+    def scenario(self, terminal: Sequence[str], name: str | None = None) -> dict:
+        """The scenario document (the YAML format of ergsim run) of this case."""
+        return {
+            "name": name or f"campaign_{self.seed}",
+            "description": f"Campaign case {self.seed} (ergsim campaign --case {self.seed})",
+            "include": str(CONFIGS / "erg_paper.yaml"),
+            "duration": DURATION,
+            "seed": self.seed,
+            "rates": {"control": 1000.0, "erg": self.erg_rate},
+            "robot": {"q0": list(self.start)},
+            "erg": {"terminal": list(terminal)},
+            "reference": {"joint_steps": [{"t": STEP_TIME, "q": list(self.target)}]},
+            "obstacles": {"walls": list(self.walls), "spheres": list(self.spheres), "cylinders": list(self.cylinders)},
+        }
+
+
+def _segments_clearance(points: np.ndarray, obstacle) -> float:
+    return float(obstacle.clearance(points))
+
+
+def _constraint(kind: str, spec: dict):
+    from ergsim.build import build_obstacle
+    from ergsim.scenario import CylinderSpec, SphereSpec, WallSpec
+
+    common = {"delta": spec["delta"], "zeta": spec["zeta"], "kappa": spec["kappa"], "eta": 0.001, "dsm": True}
+    if kind == "wall":
+        return build_obstacle(WallSpec(spec["name"], np.array(spec["normal"]), spec["d"], **common))
+    if kind == "sphere":
+        return build_obstacle(SphereSpec(spec["name"], np.array(spec["center"]), spec["radius"], **common))
+    return build_obstacle(
+        CylinderSpec(spec["name"], np.array(spec["p0"]), np.array(spec["p1"]), spec["radius"], **common)
+    )
+
+
+def generate(seed: int) -> Case:
+    """The case of ``seed`` (deterministic). Retries internally until the start is clear."""
+    rng = np.random.default_rng(seed)
+    limits = PandaLimits()
+    robot = _robot()
+    low, high = limits.q_min + 0.25, limits.q_max - 0.25
+    while True:
+        start = rng.uniform(low, high)
+        target = rng.uniform(low, high)
+        distance = np.linalg.norm(target - start)
+        if not 0.6 <= distance <= 2.0:
+            target = start + (target - start) * rng.uniform(0.6, 2.0) / distance
+            target = np.clip(target, low, high)
+        start_points = robot.joint_points(start)
+        if start_points[2:, 2].min() < 0.05:  # keep the arm above the table it stands on
+            continue
+        zeta = float(rng.uniform(0.03, 0.4))
+        shapes: dict[str, list[dict]] = {"wall": [], "sphere": [], "cylinder": []}
+        for k in range(int(rng.integers(1, 4))):
+            kind = str(rng.choice(["wall", "sphere", "cylinder"]))
+            spec = _place(kind, f"{kind}{k}", rng, robot, start, target, zeta)
+            obstacle = _constraint(kind, spec)
+            if _segments_clearance(start_points, obstacle) < DELTA + 0.02:
+                continue  # it would contain (or touch) the start: drop it
+            shapes[kind].append(spec)
+        if not any(shapes.values()):
+            continue
+        target_points = robot.joint_points(target)
+        admissible = all(
+            _segments_clearance(target_points, _constraint(kind, spec)) >= DELTA
+            for kind, specs in shapes.items()
+            for spec in specs
+        )
+        return Case(
+            seed=seed,
+            start=tuple(float(v) for v in start),
+            target=tuple(float(v) for v in target),
+            zeta=zeta,
+            erg_rate=float(rng.choice([100.0, 1000.0])),
+            walls=tuple(shapes["wall"]),
+            spheres=tuple(shapes["sphere"]),
+            cylinders=tuple(shapes["cylinder"]),
+            target_admissible=admissible,
+        )
+
+
+def _place(kind: str, name: str, rng, robot: RobotModel, start, target, zeta: float) -> dict:
+    """An obstacle on a link point of the arm at a configuration along the start → target path."""
+    along = rng.uniform(0.3, 1.0)
+    points = robot.joint_points(start + along * (target - start))
+    link = int(rng.integers(3, 7))  # the forearm, wrist and hand links
+    point = points[link] + rng.uniform() * (points[link + 1] - points[link])
+    common = {"name": name, "delta": DELTA, "zeta": round(zeta, 4)}
+    if kind == "sphere":
+        radius = float(rng.uniform(0.04, 0.1))
+        return {
+            **common,
+            "center": _rounded(point + rng.normal(size=3) * 0.03),
+            "radius": round(radius, 4),
+            "kappa": 150.0,
+        }
+    if kind == "cylinder":
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        half = rng.uniform(0.1, 0.3)
+        return {
+            **common,
+            "p0": _rounded(point - half * axis),
+            "p1": _rounded(point + half * axis),
+            "radius": round(float(rng.uniform(0.03, 0.06)), 4),
+            "kappa": 150.0,
+        }
+    # A wall through the point, its normal pointing away from where that link point starts.
+    start_point = robot.joint_points(start)[link]
+    normal = point - start_point + rng.normal(size=3) * 0.05
+    normal /= np.linalg.norm(normal)
+    return {**common, "normal": _rounded(normal, 6), "d": round(float(normal @ point), 4), "kappa": 100.0}
+
+
+def _rounded(vector, digits: int = 4) -> list[float]:
+    return [round(float(v), digits) for v in vector]
+
+
+class _Trajectory:
+    """Keeps q and q_v at 100 Hz for the time-to-reach."""
+
+    def __init__(self) -> None:
+        self.t: list[float] = []
+        self.q: list[np.ndarray] = []
+        self.q_v: np.ndarray | None = None
+
+    def on_control(self, tick) -> None:
+        if tick.k % 10 == 0:
+            self.t.append(tick.t)
+            self.q.append(tick.q)
+        self.q_v = tick.q_v
+
+    def on_erg(self, t, step) -> None:
+        pass
+
+    def time_to_reach(self) -> float | None:
+        """First time after the step from which q stays within REACHED_WITHIN of the final q_v."""
+        if self.q_v is None or not self.q:
+            return None
+        errors = np.linalg.norm(np.array(self.q) - self.q_v, axis=1)
+        outside = np.flatnonzero(errors >= REACHED_WITHIN)
+        if outside.size == 0:
+            return 0.0
+        last = outside[-1]
+        if last == len(errors) - 1:
+            return None  # not settled by the end of the run
+        return max(self.t[last + 1] - STEP_TIME, 0.0)
+
+
+def run_case(seed: int, terminal: str) -> dict:
+    """Run the case of ``seed`` with the terminal set named ``terminal`` (``paper`` or
+    ``default``); return one JSON-ready result line."""
+    from ergsim.run import simulate
+    from ergsim.scenario import load_scenario
+
+    case = generate(seed)
+    with tempfile.TemporaryDirectory(prefix="ergsim-campaign-") as folder:
+        path = Path(folder) / f"case_{seed}.yaml"
+        path.write_text(yaml.safe_dump(case.scenario(TERMINAL_SETS[terminal]), sort_keys=False))
+        scenario = load_scenario(path)
+    trajectory = _Trajectory()
+    summary = simulate(scenario, observers=(trajectory,))
+    obstacle_names = [spec["name"] for spec in (*case.walls, *case.spheres, *case.cylinders)]
+    violation = max(summary["max_violation"][name] for name in obstacle_names)
+    limits = {
+        kind: summary["max_violation"][kind]
+        for kind in ("torque", "joint_position", "joint_velocity", "ee_linear_velocity", "ee_angular_velocity")
+        if summary["max_violation"][kind] > 0
+    }
+    return {
+        "seed": seed,
+        "terminal": terminal,
+        "erg_rate": case.erg_rate,
+        "zeta": case.zeta,
+        "obstacles": len(obstacle_names),
+        "target_admissible": case.target_admissible,
+        "status": summary["status"],
+        "max_violation": violation,
+        "min_clearance": min(summary["min_clearance"][name] for name in obstacle_names),
+        "time_to_reach": trajectory.time_to_reach(),
+        "dsm_zero_fraction": summary["dsm_zero_fraction"],
+        "limit_violations": limits,
+        "wall_time_s": summary["wall_time_s"],
+        **({"error": summary["error"]} if "error" in summary else {}),
+    }
+
+
+def _run_job(job: tuple[int, str]) -> dict:
+    return run_case(*job)
+
+
+def jobs(seeds: Sequence[int], terminals: Sequence[str]) -> list[tuple[int, str]]:
+    return [(seed, terminal) for seed in seeds for terminal in terminals]
+
+
+def run_campaign(
+    seeds: Sequence[int],
+    terminals: Sequence[str],
+    workers: int = 1,
+    on_result: Callable[[dict], None] | None = None,
+) -> list[dict]:
+    """Run every (seed, terminal set) pair, ``workers`` at a time; results in job order."""
+    todo = jobs(seeds, terminals)
+    results: dict[tuple[int, str], dict] = {}
+    if workers <= 1:
+        for job in todo:
+            results[job] = _run_job(job)
+            if on_result is not None:
+                on_result(results[job])
+    else:
+        import multiprocessing
+        import sys
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            futures = {pool.submit(_run_job, job): job for job in todo}
+            for future in as_completed(futures):
+                job = futures[future]
+                try:
+                    results[job] = future.result()
+                except Exception as error:  # a worker crashed: keep the campaign going, record it
+                    results[job] = {"seed": job[0], "terminal": job[1], "status": "failed", "error": repr(error)}
+                if on_result is not None:
+                    on_result(results[job])
+    return [results[job] for job in todo]
+
+
+def table(results: Sequence[dict]) -> list[dict]:
+    """Per terminal set: scenes, violations beyond VIOLATION_TOLERANCE, time to reach, Δ = 0."""
+    rows = []
+    for terminal in dict.fromkeys(r["terminal"] for r in results):
+        runs = [r for r in results if r["terminal"] == terminal and "max_violation" in r]
+        reached = [r["time_to_reach"] for r in runs if r.get("time_to_reach") is not None]
+        violations = [r for r in runs if r["max_violation"] > VIOLATION_TOLERANCE]
+        rows.append(
+            {
+                "terminal": terminal,
+                "sets": "+".join(TERMINAL_SETS[terminal]),
+                "runs": len(runs),
+                "failed": sum(r["status"] != "completed" for r in results if r["terminal"] == terminal),
+                "violations": len(violations),
+                "worst_violation_mm": 1e3 * max((r["max_violation"] for r in runs), default=0.0),
+                "reached": len(reached),
+                "median_time_to_reach_s": float(np.median(reached)) if reached else math.nan,
+                "median_dsm_zero_fraction": float(np.median([r["dsm_zero_fraction"] for r in runs]))
+                if runs
+                else math.nan,
+                "limit_violations": sum(bool(r["limit_violations"]) for r in runs),
+            }
+        )
+    return rows
+
+
+def read_lines(path: Path) -> Iterator[dict]:
+    for line in Path(path).read_text().splitlines():
+        if line.strip():
+            yield json.loads(line)
+
+
+def case_dict(case: Case) -> dict:
+    return asdict(case)
