@@ -22,11 +22,10 @@ steady-state approximation when the reference is inadmissible), the fraction of 
 
 from __future__ import annotations
 
-import json
 import math
 import tempfile
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -85,10 +84,6 @@ class Case:
         }
 
 
-def _segments_clearance(points: np.ndarray, obstacle) -> float:
-    return float(obstacle.clearance(points))
-
-
 def _constraint(kind: str, spec: dict):
     from ergsim.build import build_obstacle
     from ergsim.scenario import CylinderSpec, SphereSpec, WallSpec
@@ -125,14 +120,14 @@ def generate(seed: int) -> Case:
             kind = str(rng.choice(["wall", "sphere", "cylinder"]))
             spec = _place(kind, f"{kind}{k}", rng, robot, start, target, zeta)
             obstacle = _constraint(kind, spec)
-            if _segments_clearance(start_points, obstacle) < DELTA + 0.02:
+            if float(obstacle.clearance(start_points)) < DELTA + 0.02:
                 continue  # it would contain (or touch) the start: drop it
             shapes[kind].append(spec)
         if not any(shapes.values()):
             continue
         target_points = robot.joint_points(target)
         admissible = all(
-            _segments_clearance(target_points, _constraint(kind, spec)) >= DELTA
+            float(_constraint(kind, spec).clearance(target_points)) >= DELTA
             for kind, specs in shapes.items()
             for spec in specs
         )
@@ -320,13 +315,3 @@ def table(results: Sequence[dict]) -> list[dict]:
             }
         )
     return rows
-
-
-def read_lines(path: Path) -> Iterator[dict]:
-    for line in Path(path).read_text().splitlines():
-        if line.strip():
-            yield json.loads(line)
-
-
-def case_dict(case: Case) -> dict:
-    return asdict(case)

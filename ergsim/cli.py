@@ -379,7 +379,10 @@ def bench(scenarios: tuple[Path, ...], duration: float | None, overrides: tuple[
 )
 @click.option("--case", "case_seed", type=click.IntRange(min=0), help="Re-run one case from its seed, with a log.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress lines.")
-def campaign(scenes: int, seed: int, terminal: str, jobs: int, output: Path, case_seed: int | None, quiet: bool):
+@click.option("--force", is_flag=True, help="Write into an existing folder that ergsim did not create.")
+def campaign(
+    scenes: int, seed: int, terminal: str, jobs: int, output: Path, case_seed: int | None, quiet: bool, force: bool
+):
     """Randomized static-obstacle scenes: are walls, spheres and cylinders ever violated?
 
     Each scene (from its seed alone) puts 1-3 obstacles across the joint-space path between
@@ -396,12 +399,16 @@ def campaign(scenes: int, seed: int, terminal: str, jobs: int, output: Path, cas
     import json as json_module
 
     from ergsim import campaign as campaigns
+    from ergsim.run import OutputError, prepare_output
 
     terminals = ["paper", "default"] if terminal == "both" else [terminal]
+    try:
+        prepare_output(output, "campaign", force)
+    except OutputError as error:
+        _fail(str(error))
     if case_seed is not None:
         _campaign_case(case_seed, terminals, output)
         return
-    output.mkdir(parents=True, exist_ok=True)
     lines = output / "campaign.jsonl"
     seeds = list(range(seed, seed + scenes))
     total = len(seeds) * len(terminals)
@@ -467,7 +474,6 @@ def _campaign_case(case_seed: int, terminals: list[str], output: Path) -> None:
     from ergsim.scenario import load_scenario
 
     case = campaigns.generate(case_seed)
-    output.mkdir(parents=True, exist_ok=True)
     for terminal in terminals:
         name = f"case_{case_seed}_{terminal}"
         path = output / f"{name}.yaml"

@@ -120,3 +120,10 @@ def test_case_rerun_writes_scenario_and_log(tmp_path):
     assert scenario.read_text().startswith("# ergsim campaign case")
     assert (tmp_path / "case_1_paper" / "case_1_paper.mcap").is_file()
     assert "case_1_paper: completed" in result.output
+
+
+def test_campaign_never_writes_into_a_foreign_folder(tmp_path):
+    (tmp_path / "campaign.jsonl").write_text("my own notes\n")
+    result = CliRunner().invoke(main, ["campaign", "-n", "1", "-o", str(tmp_path)])
+    assert result.exit_code == 2 and "not written by ergsim" in result.output
+    assert (tmp_path / "campaign.jsonl").read_text() == "my own notes\n"
