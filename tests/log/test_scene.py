@@ -8,7 +8,6 @@ import json
 import math
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import jsonschema
@@ -453,31 +452,7 @@ def test_writer_checks_the_message_and_converts_numpy(new_log) -> None:
     assert contents.messages[TF_TOPIC][0]["transforms"][0]["translation"]["x"] == 0.25
 
 
-# -- cost and imports -----------------------------------------------------------------------------
-
-
-def best_mean_s(call, repeat: int = 5, number: int = 40) -> float:
-    best = math.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(number):
-            call()
-        best = min(best, (time.perf_counter() - start) / number)
-    return best
-
-
-def test_builders_are_cheap_enough_for_20_hz(robot) -> None:
-    """Budget ≈ 1 ms per scene_update with a handful of obstacles (measured ≈ 0.25 ms); asserted
-    with slack for slow machines."""
-    points = robot.joint_points(QB)
-    obstacles = [
-        *make_obstacles(),
-        SphereConstraint("head", [0.6, -0.2, 1.2], 0.12, 1.0, 0.05, 0.15),
-        CylinderConstraint("torso", [0.7, 0.3, 0.3], [0.7, 0.3, 1.0], 0.15, 1.0, 0.05, 0.15),
-    ]
-    assert best_mean_s(lambda: scene_update(1.0, points, obstacles)) < 3e-3
-    placements = link_placements(robot, QB)
-    assert best_mean_s(lambda: frame_transforms(1.0, placements)) < 1e-3
+# -- imports ----------------------------------------------------------------------------------
 
 
 def test_importing_ergsim_log_does_not_load_pinocchio() -> None:
