@@ -258,15 +258,41 @@ def jobs(seeds: Sequence[int], terminals: Sequence[str]) -> list[tuple[int, str]
     return [(seed, terminal) for seed in seeds for terminal in terminals]
 
 
+def kept_results(lines: Sequence[str], wanted: Sequence[tuple[int, str]]) -> dict[tuple[int, str], dict]:
+    """The finished runs among JSON ``lines`` (an interrupted campaign's) that ``wanted`` asks for.
+
+    Lines that do not parse (a write cut short) and runs without metrics (failed ones) are
+    dropped, so a resumed campaign runs them again.
+    """
+    import json
+
+    wanted_set = set(wanted)
+    kept: dict[tuple[int, str], dict] = {}
+    for line in lines:
+        try:
+            result = json.loads(line)
+            job = (int(result["seed"]), str(result["terminal"]))
+        except (ValueError, KeyError, TypeError):
+            continue
+        if job in wanted_set and "max_violation" in result:
+            kept[job] = result
+    return kept
+
+
 def run_campaign(
     seeds: Sequence[int],
     terminals: Sequence[str],
     workers: int = 1,
     on_result: Callable[[dict], None] | None = None,
+    done: dict[tuple[int, str], dict] | None = None,
 ) -> list[dict]:
-    """Run every (seed, terminal set) pair, ``workers`` at a time; results in job order."""
-    todo = jobs(seeds, terminals)
-    results: dict[tuple[int, str], dict] = {}
+    """Run every (seed, terminal set) pair, ``workers`` at a time; results in job order.
+
+    Pairs already in ``done`` (a resumed campaign) are not run again.
+    """
+    results: dict[tuple[int, str], dict] = dict(done or {})
+    order = jobs(seeds, terminals)
+    todo = [job for job in order if job not in results]
     if workers <= 1:
         for job in todo:
             results[job] = _run_job(job)
@@ -288,7 +314,38 @@ def run_campaign(
                     results[job] = {"seed": job[0], "terminal": job[1], "status": "failed", "error": repr(error)}
                 if on_result is not None:
                     on_result(results[job])
-    return [results[job] for job in todo]
+    return [results[job] for job in order]
+
+
+def paired_time_cost(results: Sequence[dict], slower: str = "default", faster: str = "paper") -> dict:
+    """What terminal set ``slower`` costs in speed against ``faster`` on the same scenes.
+
+    Medians over reached runs alone compare different scenes; this pairs them: scenes both
+    reached, the median of their time difference (s) and of its ratio, and the scenes reached
+    by only one of the two.
+    """
+    by_job = {(r["seed"], r["terminal"]): r for r in results if "max_violation" in r}
+    seeds = sorted({seed for seed, terminal in by_job if (seed, slower) in by_job and (seed, faster) in by_job})
+    extra, ratio, only_slower, only_faster = [], [], 0, 0
+    for seed in seeds:
+        t_slow, t_fast = by_job[seed, slower]["time_to_reach"], by_job[seed, faster]["time_to_reach"]
+        if t_slow is not None and t_fast is not None:
+            extra.append(t_slow - t_fast)
+            if t_fast > 0:
+                ratio.append(t_slow / t_fast)
+        elif t_slow is not None:
+            only_slower += 1
+        elif t_fast is not None:
+            only_faster += 1
+    return {
+        "scenes": len(seeds),
+        "both_reached": len(extra),
+        "median_extra_time_s": float(np.median(extra)) if extra else math.nan,
+        "p90_extra_time_s": float(np.percentile(extra, 90)) if extra else math.nan,
+        "median_time_ratio": float(np.median(ratio)) if ratio else math.nan,
+        f"only_{slower}_reached": only_slower,
+        f"only_{faster}_reached": only_faster,
+    }
 
 
 def table(results: Sequence[dict]) -> list[dict]:

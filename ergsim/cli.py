@@ -380,8 +380,21 @@ def bench(scenarios: tuple[Path, ...], duration: float | None, overrides: tuple[
 @click.option("--case", "case_seed", type=click.IntRange(min=0), help="Re-run one case from its seed, with a log.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress lines.")
 @click.option("--force", is_flag=True, help="Write into an existing folder that ergsim did not create.")
+@click.option(
+    "--resume",
+    is_flag=True,
+    help="Keep the finished runs of an interrupted (or smaller) campaign in the folder; run the rest.",
+)
 def campaign(
-    scenes: int, seed: int, terminal: str, jobs: int, output: Path, case_seed: int | None, quiet: bool, force: bool
+    scenes: int,
+    seed: int,
+    terminal: str,
+    jobs: int,
+    output: Path,
+    case_seed: int | None,
+    quiet: bool,
+    force: bool,
+    resume: bool,
 ):
     """Randomized static-obstacle scenes: are walls, spheres and cylinders ever violated?
 
@@ -394,6 +407,7 @@ def campaign(
     \b
     Examples:
       ergsim campaign -n 20 -j 2
+      ergsim campaign -n 500 -j 2 --resume           # continue an interrupted campaign
       ergsim campaign --case 17 --terminal paper     # re-run one case with a log to plot
     """
     import json as json_module
@@ -412,10 +426,28 @@ def campaign(
     lines = output / "campaign.jsonl"
     seeds = list(range(seed, seed + scenes))
     total = len(seeds) * len(terminals)
-    click.echo(f"campaign: {scenes} scene(s) x {len(terminals)} terminal set(s), {jobs} job(s) -> {lines}", err=True)
-    done = []
     partial = lines.with_name(lines.name + ".partial")
+    kept: dict = {}
+    if resume:
+        source = partial if partial.exists() else lines
+        if source.exists():
+            kept = campaigns.kept_results(source.read_text().splitlines(), campaigns.jobs(seeds, terminals))
+            click.echo(f"resuming: {len(kept)} finished run(s) kept from {source}", err=True)
+    elif partial.exists():
+        _fail(
+            f"{partial}: holds the runs of an interrupted campaign; pass --resume to continue it "
+            "(or remove the file to start over)"
+        )
+    click.echo(
+        f"campaign: {scenes} scene(s) x {len(terminals)} terminal set(s), {jobs} job(s), "
+        f"{total - len(kept)} run(s) to go -> {lines}",
+        err=True,
+    )
+    done = []
     with partial.open("w") as sink:
+        for result in kept.values():
+            sink.write(json_module.dumps(result) + "\n")
+        sink.flush()
 
         def record(result: dict) -> None:
             done.append(result)
@@ -424,16 +456,17 @@ def campaign(
             if not quiet:
                 violation = result.get("max_violation")
                 shown = f"{1e3 * violation:.2f} mm" if violation is not None else result.get("error", "?")
-                click.echo(f"  [{len(done)}/{total}] seed {result['seed']} {result['terminal']}: {shown}", err=True)
+                count = len(done) + len(kept)
+                click.echo(f"  [{count}/{total}] seed {result['seed']} {result['terminal']}: {shown}", err=True)
 
         try:
-            results = campaigns.run_campaign(seeds, terminals, jobs, record)
+            results = campaigns.run_campaign(seeds, terminals, jobs, record, done=kept)
         except KeyboardInterrupt:
-            click.echo(f"interrupted: {len(done)} run(s) kept in {partial}", err=True)
+            click.echo(f"interrupted: {len(done) + len(kept)} run(s) kept in {partial} (--resume continues)", err=True)
             sys.exit(EXIT_INTERRUPTED)
     partial.replace(lines)
     rows = campaigns.table(results)
-    text = _campaign_table(rows, scenes, seed)
+    text = _campaign_table(rows, scenes, seed, campaigns.paired_time_cost(results) if len(terminals) == 2 else None)
     (output / "table.md").write_text(text + "\n")
     click.echo(text)
     failed_default = [r for r in results if r["terminal"] == "default" and r.get("status") != "completed"]
@@ -445,7 +478,7 @@ def campaign(
     sys.exit(EXIT_FAILED if violated_default or failed_default else EXIT_OK)
 
 
-def _campaign_table(rows: list[dict], scenes: int, seed: int) -> str:
+def _campaign_table(rows: list[dict], scenes: int, seed: int, paired: dict | None = None) -> str:
     header = (
         "| terminal set | runs | violations > 0.5 mm | worst (mm) | reached | median time to reach (s) "
         "| median Δ = 0 share | runs with limit violations |"
@@ -462,6 +495,15 @@ def _campaign_table(rows: list[dict], scenes: int, seed: int) -> str:
             f"| {row['reached']} | {row['median_time_to_reach_s']:.2f} | {row['median_dsm_zero_fraction']:.3f} "
             f"| {row['limit_violations']} |"
         )
+    if paired is not None and paired["scenes"]:
+        lines += [
+            "",
+            f"Same scenes, [energy, clearance] against [energy]: of {paired['scenes']} scenes both reached "
+            f"{paired['both_reached']}, taking a median {paired['median_extra_time_s']:+.2f} s longer "
+            f"(90th percentile {paired['p90_extra_time_s']:+.2f} s; median ratio {paired['median_time_ratio']:.2f}); "
+            f"{paired['only_default_reached']} reached only with the clearance set, "
+            f"{paired['only_paper_reached']} only without it.",
+        ]
     return "\n".join(lines)
 
 

@@ -127,3 +127,66 @@ def test_campaign_never_writes_into_a_foreign_folder(tmp_path):
     result = CliRunner().invoke(main, ["campaign", "-n", "1", "-o", str(tmp_path)])
     assert result.exit_code == 2 and "not written by ergsim" in result.output
     assert (tmp_path / "campaign.jsonl").read_text() == "my own notes\n"
+
+
+def _run(seed: int, terminal: str, time_to_reach: float | None) -> dict:
+    return {
+        "seed": seed,
+        "terminal": terminal,
+        "status": "completed",
+        "max_violation": 0.0,
+        "time_to_reach": time_to_reach,
+        "dsm_zero_fraction": 0.0,
+        "limit_violations": {},
+    }
+
+
+def test_paired_time_cost_compares_the_same_scenes():
+    results = [
+        _run(0, "paper", 1.0),
+        _run(0, "default", 1.5),
+        _run(1, "paper", 2.0),
+        _run(1, "default", 3.0),
+        _run(2, "paper", None),
+        _run(2, "default", 2.5),  # reached only with the clearance set
+        _run(3, "paper", 0.5),
+        _run(3, "default", None),  # reached only without it
+        _run(4, "paper", 9.0),  # no default run: not a pair
+        {"seed": 5, "terminal": "default", "status": "failed", "error": "boom"},
+        _run(5, "paper", 1.0),
+    ]
+    cost = campaign.paired_time_cost(results)
+    assert cost["scenes"] == 4 and cost["both_reached"] == 2
+    assert cost["median_extra_time_s"] == pytest.approx(0.75)
+    assert cost["median_time_ratio"] == pytest.approx(1.5)
+    assert (cost["only_default_reached"], cost["only_paper_reached"]) == (1, 1)
+
+
+def test_resume_keeps_finished_runs_and_runs_the_rest(tmp_path):
+    first = CliRunner().invoke(main, ["campaign", "-n", "1", "--terminal", "default", "-o", str(tmp_path), "-q"])
+    assert first.exit_code == 0, first.output
+    (run_0,) = [json.loads(line) for line in (tmp_path / "campaign.jsonl").read_text().splitlines()]
+    run_0["wall_time_s"] = -1.0  # marks the kept line: a re-run would measure a real time
+    partial = tmp_path / "campaign.jsonl.partial"
+    partial.write_text(json.dumps(run_0) + '\n{"seed": 1, "terminal": "def')  # cut short mid-line
+    (tmp_path / "campaign.jsonl").unlink()
+
+    refused = CliRunner().invoke(main, ["campaign", "-n", "2", "--terminal", "default", "-o", str(tmp_path)])
+    assert refused.exit_code == 2 and "--resume" in refused.output
+    assert partial.read_text().startswith(json.dumps(run_0))  # untouched
+
+    resumed = CliRunner().invoke(
+        main, ["campaign", "-n", "2", "--terminal", "default", "-o", str(tmp_path), "-q", "--resume"]
+    )
+    assert resumed.exit_code == 0, resumed.output
+    lines = [json.loads(line) for line in (tmp_path / "campaign.jsonl").read_text().splitlines()]
+    assert [(r["seed"], r["wall_time_s"] == -1.0) for r in lines] == [(0, True), (1, False)]
+    assert not partial.exists()
+    assert "| energy+clearance | 2 | 0 |" in resumed.output
+
+
+def test_comparing_both_sets_reports_the_paired_speed_cost(tmp_path):
+    result = CliRunner().invoke(main, ["campaign", "-n", "1", "--seed", "1", "-o", str(tmp_path), "-q"])
+    assert result.exit_code == 0, result.output
+    assert "| energy | 1 |" in result.output and "| energy+clearance | 1 |" in result.output
+    assert "Same scenes, [energy, clearance] against [energy]: of 1 scenes" in result.output
