@@ -114,6 +114,8 @@ class Governor:
             raise ParameterError("erg", "at least one constraint must take part in the DSM")
         self.robot = robot
         self.constraints = list(constraints)
+        #: The constraints whose margins make up Δ (eq. 33), in order; fixed at construction.
+        self.dsm_constraints = tuple(c for c in self.constraints if c.dsm)
         self.navigation = NavigationField(eta, self.constraints)
         self.predictor = Predictor(robot, kp, kd, prediction_dt, prediction_steps)
         safeguard_dt = checks.positive("erg.safeguard_dt", safeguard_dt)
@@ -125,10 +127,6 @@ class Governor:
             raise ParameterError("erg.max_halvings", f"must be a whole number >= 0, got {max_halvings!r}")
         self.max_halvings = int(max_halvings)
         self.q_v = np.zeros(robot.nq)
-
-    @property
-    def dsm_constraints(self) -> list[Constraint]:
-        return [c for c in self.constraints if c.dsm]
 
     def reset(self, q_v: np.ndarray) -> None:
         """Set the applied reference (rad), e.g. to the initial configuration."""

@@ -131,6 +131,9 @@ def part_geometry(part: Part, positions: Mapping[str, np.ndarray]) -> PartGeomet
     lower arm, coincident elbow and forearm markers give no direction to shift along: the
     wrist is then the forearm marker itself.
 
+    The points of the result are new, finite float arrays of shape (3,), so they can be
+    handed to the constraints' ``move(..., checked=True)`` without a second check.
+
     Raises:
         ParameterError: a needed marker is missing from ``positions`` or is not 3 numbers.
     """

@@ -39,7 +39,6 @@ class RobotModel:
             raise RuntimeError(f"end-effector frame {ee_frame.name} is not attached to the last joint")
         #: End-effector placement in the frame of joint n (a constant rigid offset).
         self.ee_offset = np.array(ee_frame.placement.homogeneous)
-        self.gravity_vector = np.array(self.model.gravity.linear)
 
     # -- single quantities -------------------------------------------------------------
     def _q(self, q: np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ergsim.erg.constraints import CylinderConstraint, ObstacleConstraint, SphereConstraint
-from ergsim.human import HeadPart, LowerArmPart, MarkerTracker, UpperArmPart, part_geometry
+from ergsim.human import HeadPart, LowerArmPart, MarkerTracker, PartGeometry, UpperArmPart, part_geometry
 from ergsim.ik import IKSolver
 from ergsim.pose import PoseKeyframes, plate_pose
 from ergsim.robot.model import RobotModel
@@ -55,11 +55,13 @@ def _constraint(spec: HumanPartSpec) -> ObstacleConstraint:
     return CylinderConstraint(spec.name, FAR_AWAY, FAR_AWAY + [0.0, 0.0, 0.1], spec.radius, **common)
 
 
-def _move(obstacle: ObstacleConstraint, geometry) -> None:
+def _move(obstacle: SphereConstraint | CylinderConstraint, geometry: PartGeometry) -> None:
+    """Move ``obstacle`` to ``geometry``, whose points :func:`part_geometry` has validated
+    (finite, shape (3,)): the constraint does not check them again, every tick."""
     if geometry.kind == "sphere":
-        obstacle.move(geometry.center)
+        obstacle.move(geometry.center, checked=True)
     else:
-        obstacle.move(geometry.start, geometry.end)
+        obstacle.move(geometry.start, geometry.end, checked=True)
 
 
 class Person:

@@ -34,13 +34,11 @@ class Perception:
         if self.dropout >= 1.0:
             raise ParameterError("perception.dropout", f"must be < 1, got {self.dropout}")
         self.rng = rng
-        self.samples = 0
         self.dropped = 0
 
     def sample(self, t: float) -> np.ndarray | None:
         """The markers as perceived at time ``t`` (s): (M, 3) m with NaN for occluded ones, or
         ``None`` if this sample was dropped."""
-        self.samples += 1
         # Draw both random numbers every sample, so dropouts do not shift the noise sequence.
         lost = self.rng.random() < self.dropout
         noise = self.rng.standard_normal((len(self.trace.markers), 3)) * self.noise_std

@@ -48,7 +48,6 @@ class PyBulletPlant:
         except BaseException:
             self.close()
             raise
-        self.t = 0.0
         self.monitor = ReflexMonitor(self.limits)
         self.reset(np.zeros(7) if q0 is None else q0, dq0)
 
@@ -87,9 +86,18 @@ class PyBulletPlant:
         dq = np.zeros(7) if dq is None else checks.vector("dq0", dq, 7)
         for index, qi, dqi in zip(self.joint_indices, q, dq, strict=True):
             pybullet.resetJointState(self.body, index, float(qi), float(dqi), physicsClientId=self.client)
-        self.t = float(t)
+        self._t0 = float(t)
+        self.steps = 0
         self._read_state()
         self.last_ee_twist = self.ee_twist()
+
+    @property
+    def t(self) -> float:
+        """Simulated time, s: ``t0 + steps · dt`` from the last :meth:`reset` (``t0``, default 0)
+        and the number of steps since. Counting steps instead of accumulating ``t += dt``
+        keeps it equal, bit for bit, to the control loop's tick time ``k · dt``, so reflex
+        timestamps match tick times exactly."""
+        return self._t0 + self.steps * self.dt
 
     def _read_state(self) -> None:
         states = pybullet.getJointStates(self.body, self.joint_indices, physicsClientId=self.client)
@@ -129,7 +137,7 @@ class PyBulletPlant:
             self.body, self.joint_indices, pybullet.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=self.client
         )
         pybullet.stepSimulation(physicsClientId=self.client)
-        self.t += self.dt
+        self.steps += 1
         self._read_state()
         return tau, reflexes
 

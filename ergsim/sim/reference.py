@@ -32,7 +32,3 @@ class StepReference:
     def __call__(self, t: float) -> np.ndarray:
         index = int(np.searchsorted(self.times, t, side="right"))
         return self.initial if index == 0 else self.targets[index - 1]
-
-    def change_times(self) -> list[float]:
-        """Times at which q_r jumps, s."""
-        return self.times.tolist()

@@ -25,8 +25,11 @@ def test_dsm_is_the_clipped_minimum_of_scaled_margins(robot, limits):
     expected = {c.name: c.kappa * c.margin(prediction) for c in governor.constraints}
     assert terms == pytest.approx(expected)
     assert delta == pytest.approx(min(expected.values()))
-    # At rest on Q0 the joint range term (115 × 0.715 rad) is the smallest, as in Fig. 4.
-    assert min(terms, key=terms.get) == "torque" or min(terms, key=terms.get) == "joint_position"
+    # At rest on Q0 the torque term is the smallest: 9 × 8.15 Nm (joint 6's headroom, 12 Nm
+    # less its gravity torque) = 73.3, below the joint range term 115 × 0.716 rad = 82.3.
+    assert min(terms, key=terms.get) == "torque"
+    assert terms["torque"] == pytest.approx(73.3, abs=0.05)
+    assert terms["joint_position"] == pytest.approx(82.3, abs=0.05)
 
 
 def test_delta_is_zero_and_q_v_holds_when_the_prediction_crosses(robot, limits):

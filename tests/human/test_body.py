@@ -144,3 +144,12 @@ def test_geometry_feeds_the_obstacle_constraints() -> None:
     cylinder = CylinderConstraint("lower_arm", np.zeros(3), np.ones(3), 0.2, kappa=150.0, delta=0.01, zeta=0.4)
     cylinder.move(arm.start, arm.end, arm.radius)
     assert np.array_equal(cylinder.end, arm.end) and cylinder.radius == 0.05
+    # The environment's per-tick path: the geometry is already checked, so it is taken as is ...
+    sphere.move(head.center, checked=True)
+    cylinder.move(arm.start, arm.end, checked=True)
+    assert sphere.center is head.center and cylinder.start is arm.start and cylinder.end is arm.end
+    # ... while the public move still validates what a user gives it.
+    with pytest.raises(ParameterError, match=r"^head.center: values must be finite"):
+        sphere.move([0.0, np.nan, 1.0])
+    with pytest.raises(ParameterError, match=r"^lower_arm.p1: expected 3 values"):
+        cylinder.move([0.0, 0.0, 0.0], [1.0, 2.0])

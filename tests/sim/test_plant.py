@@ -95,6 +95,25 @@ def test_speed_and_range_reflexes(paper_description, limits):
         assert plant.monitor.max_violation["joint_velocity"] == pytest.approx(2.7 - 2.61)
 
 
+def test_time_counts_steps_exactly(paper_description, limits):
+    """plant.t is steps · dt, not a running sum of dt, so it equals the loop's tick time k · dt."""
+    robot = RobotModel(paper_description)
+    steps = 1500
+    with PyBulletPlant(paper_description, limits, q0=Q0) as plant:
+        accumulated = 0.0
+        for k in range(1, steps + 1):
+            plant.step(robot.gravity(plant.q))
+            accumulated += plant.dt
+            assert plant.t == k * plant.dt
+        assert accumulated != steps * plant.dt  # a running sum has drifted by now (1.4999999999999456 s)
+        # A reflex raised at the next step carries the tick time k · dt, bit for bit.
+        _, reflexes = plant.step(np.full(7, 200.0))
+        assert reflexes and all(r.t == steps * plant.dt for r in reflexes)
+        plant.reset(Q0, t=2.0)
+        plant.step(robot.gravity(plant.q))
+        assert plant.t == 2.0 + plant.dt
+
+
 def test_ee_twist_matches_model(paper_description, limits):
     robot = RobotModel(paper_description)
     rng = np.random.default_rng(13)

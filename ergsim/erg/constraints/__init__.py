@@ -1,6 +1,6 @@
 """The constraints of the paper, one class each (see :class:`Constraint`)."""
 
-from ergsim.erg.constraints.base import Constraint, ObstacleConstraint
+from ergsim.erg.constraints.base import Constraint, InfluenceConstraint, ObstacleConstraint, SegmentObstacleConstraint
 from ergsim.erg.constraints.cylinder import CylinderConstraint
 from ergsim.erg.constraints.ee_velocity import EEVelocityConstraint
 from ergsim.erg.constraints.joint_position import JointPositionConstraint
@@ -15,9 +15,11 @@ __all__ = [
     "Constraint",
     "CylinderConstraint",
     "EEVelocityConstraint",
+    "InfluenceConstraint",
     "JointPositionConstraint",
     "JointVelocityConstraint",
     "ObstacleConstraint",
+    "SegmentObstacleConstraint",
     "SphereConstraint",
     "TerminalClearanceConstraint",
     "TerminalEnergyConstraint",

@@ -48,7 +48,33 @@ class Constraint(abc.ABC):
         return f"{type(self).__name__}({self.name!r}, kappa={self.kappa})"
 
 
-class ObstacleConstraint(Constraint):
+class InfluenceConstraint(Constraint):
+    """A constraint whose repulsion acts within an influence margin ζ of its boundary, at
+    full strength at its static safety margin δ: the joint range and the obstacles.
+
+    Attributes:
+        delta: static safety margin δ ≥ 0, in :attr:`unit`.
+        zeta: influence margin ζ > δ, in :attr:`unit`.
+    """
+
+    #: Unit of δ, ζ and the distances (in error messages).
+    unit: str = "m"
+
+    def __init__(self, name: str, kappa: float, delta: float, zeta: float, dsm: bool = True) -> None:
+        super().__init__(name, kappa, dsm)
+        self.delta = checks.nonnegative(f"{name}.delta", delta)
+        self.zeta = checks.positive(f"{name}.zeta", zeta)
+        if self.zeta <= self.delta:
+            raise ParameterError(
+                f"{name}.zeta", f"must exceed delta ({self.delta} {self.unit}), got {self.zeta} {self.unit}"
+            )
+
+    def _amplitude(self, distance: np.ndarray) -> np.ndarray:
+        """max((ζ − distance) / (ζ − δ), 0) of eqs. (16), (21), (25), (29): 1 at δ, 0 from ζ on."""
+        return np.maximum((self.zeta - distance) / (self.zeta - self.delta), 0.0)
+
+
+class ObstacleConstraint(InfluenceConstraint):
     """A wall, sphere or cylinder: the robot's segments must keep a signed clearance ≥ 0.
 
     Subclasses give :meth:`clearances` (per robot point or segment, for any batch of point
@@ -56,20 +82,19 @@ class ObstacleConstraint(Constraint):
     test follow from the clearances.
 
     Attributes:
-        delta: static safety margin δ, m (δ > 0).
+        delta: static safety margin δ, m (δ ≥ 0).
         zeta: influence margin ζ > δ, m: repulsion acts within ζ of the obstacle.
         eta: smoothing parameter η of the repulsion direction (paper: 10⁻³).
+        per_point: class attribute, True if :meth:`clearances` has one entry per robot point
+            p_1…p_{n+1} (walls), False if one per segment p_i → p_{i+1} (spheres, cylinders).
     """
 
     kind = "obstacle"
+    per_point: bool
 
     def __init__(self, name: str, kappa: float, delta: float, zeta: float, eta: float = 1e-3, dsm: bool = True) -> None:
-        super().__init__(name, kappa, dsm)
-        self.delta = checks.nonnegative(f"{name}.delta", delta)
-        self.zeta = checks.positive(f"{name}.zeta", zeta)
+        super().__init__(name, kappa, delta, zeta, dsm)
         self.eta = checks.positive(f"{name}.eta", eta)
-        if self.zeta <= self.delta:
-            raise ParameterError(f"{name}.zeta", f"must exceed delta ({self.delta} m), got {self.zeta} m")
 
     @abc.abstractmethod
     def clearances(self, points: np.ndarray) -> np.ndarray:
@@ -86,10 +111,6 @@ class ObstacleConstraint(Constraint):
     def steady_state_margin(self, config: Configuration) -> float:
         return float(self.clearance(config.points)) - self.delta
 
-    def _amplitude(self, clearance: np.ndarray) -> np.ndarray:
-        """max((ζ − clearance) / (ζ − δ), 0) of eqs. (21), (25), (29)."""
-        return np.maximum((self.zeta - clearance) / (self.zeta - self.delta), 0.0)
-
     def repulsion(self, config: Configuration) -> np.ndarray:
         return self.repulsion_terms(config).sum(axis=0)
 
@@ -98,9 +119,35 @@ class ObstacleConstraint(Constraint):
         """The repulsion of each point (walls) or link (spheres, cylinders), aligned with
         :meth:`clearances`, shape (m, n); rows of inactive terms are zero."""
 
-    def _link_repulsion_terms(
-        self, config: Configuration, lam: np.ndarray, directions: np.ndarray, clearances: np.ndarray
-    ) -> np.ndarray:
+    def _unit_joint_direction(self, pinvs: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """J† v / max(‖J† v‖, η) of eqs. (20), (24), (28), for stacks (m, n, 3) and (m, 3)."""
+        joint = np.einsum("mij,mj->mi", pinvs, directions)
+        norms = np.linalg.norm(joint, axis=1)
+        return joint / np.maximum(norms, self.eta)[:, None]
+
+
+class SegmentObstacleConstraint(ObstacleConstraint):
+    """An obstacle kept off every link p_i → p_{i+1} (a sphere, a cylinder): the clearance of
+    link i is ‖v_i‖ − r, with v_i from the obstacle's closest point to the link's, and r the
+    obstacle's radius (m).
+
+    Subclasses give :meth:`_closest`, the link's closest point as λ_i and v_i.
+    """
+
+    per_point = False
+    radius: float
+
+    @abc.abstractmethod
+    def _closest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For chains of points (..., n+1, 3): λ_i ∈ [0, 1] of each link's point closest to the
+        obstacle, p_i + λ_i (p_{i+1} − p_i), shape (..., n), and v_i, that point minus the
+        obstacle's closest point, shape (..., n, 3), m."""
+
+    def clearances(self, points: np.ndarray) -> np.ndarray:
+        _, directions = self._closest(points)
+        return np.linalg.norm(directions, axis=-1) - self.radius
+
+    def repulsion_terms(self, config: Configuration) -> np.ndarray:
         """amplitude_i · J_p† v_i / max(‖J_p† v_i‖, η) for each link i, eqs. (24)-(25), (28)-(29).
 
         J_p is the translational Jacobian of the link's closest point p_i + λ_i (p_{i+1} − p_i).
@@ -110,7 +157,8 @@ class ObstacleConstraint(Constraint):
         right inverse of J_p and, in about 0.2 % of random cases, lowers the clearance it
         should raise; J_p J_p† is a projector, so this form never does.)
         """
-        amplitude = self._amplitude(clearances)
+        lam, directions = self._closest(config.points)
+        amplitude = self._amplitude(np.linalg.norm(directions, axis=-1) - self.radius)
         if not np.any(amplitude):  # out of the influence margin: no Jacobians needed
             return np.zeros((amplitude.shape[0], config.q.shape[0]))
         lam = lam[:, None, None]
@@ -118,9 +166,3 @@ class ObstacleConstraint(Constraint):
         interpolated = (1.0 - lam) * jacobians[:-1] + lam * jacobians[1:]
         pinvs = np.linalg.pinv(interpolated, rcond=1e-9)
         return amplitude[:, None] * self._unit_joint_direction(pinvs, directions)
-
-    def _unit_joint_direction(self, pinvs: np.ndarray, directions: np.ndarray) -> np.ndarray:
-        """J† v / max(‖J† v‖, η) of eqs. (20), (24), (28), for stacks (m, n, 3) and (m, 3)."""
-        joint = np.einsum("mij,mj->mi", pinvs, directions)
-        norms = np.linalg.norm(joint, axis=1)
-        return joint / np.maximum(norms, self.eta)[:, None]

@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from ergsim import checks
-from ergsim.erg.constraints.base import ObstacleConstraint
+from ergsim.erg.constraints.base import SegmentObstacleConstraint
 from ergsim.erg.geometry import segment_segment, segments
-from ergsim.robot.model import Configuration
 
 
-class CylinderConstraint(ObstacleConstraint):
+class CylinderConstraint(SegmentObstacleConstraint):
     """‖p^c_ij − t^c_ij‖ ≥ r^c_j for every link i, with p^c_ij on link i and t^c_ij on the
     cylinder's axis segment c0 → c1 the closest pair (Appendix B, eqs. 48-52).
 
@@ -43,10 +42,16 @@ class CylinderConstraint(ObstacleConstraint):
         super().__init__(name, kappa, delta, zeta, eta, dsm)
         self.move(start, end, radius)
 
-    def move(self, start: np.ndarray, end: np.ndarray, radius: float | None = None) -> None:
-        """Move the cylinder (dynamic obstacles): new axis end points (m), optionally radius (m)."""
-        self.start = checks.vector(f"{self.name}.p0", start, 3)
-        self.end = checks.vector(f"{self.name}.p1", end, 3)
+    def move(self, start: np.ndarray, end: np.ndarray, radius: float | None = None, *, checked: bool = False) -> None:
+        """Move the cylinder (dynamic obstacles): new axis end points (m), optionally radius (m).
+
+        ``checked=True`` takes ``start`` and ``end`` as they are, for a caller that has already
+        made them finite float arrays of shape (3,) (the body-part geometry, every control tick)."""
+        if checked:
+            self.start, self.end = start, end
+        else:
+            self.start = checks.vector(f"{self.name}.p0", start, 3)
+            self.end = checks.vector(f"{self.name}.p1", end, 3)
         if radius is not None:
             self.radius = checks.positive(f"{self.name}.radius", radius)
 
@@ -54,12 +59,3 @@ class CylinderConstraint(ObstacleConstraint):
         starts, ends = segments(points)
         lam, _, on_link, on_axis = segment_segment(starts, ends, self.start, self.end)
         return lam, on_link - on_axis
-
-    def clearances(self, points: np.ndarray) -> np.ndarray:
-        _, directions = self._closest(points)
-        return np.linalg.norm(directions, axis=-1) - self.radius
-
-    def repulsion_terms(self, config: Configuration) -> np.ndarray:
-        lam, directions = self._closest(config.points)
-        clearances = np.linalg.norm(directions, axis=-1) - self.radius
-        return self._link_repulsion_terms(config, lam, directions, clearances)

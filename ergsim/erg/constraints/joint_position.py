@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from ergsim import checks
-from ergsim.erg.constraints.base import Constraint
+from ergsim.erg.constraints.base import InfluenceConstraint
 from ergsim.erg.prediction import Prediction
-from ergsim.errors import ParameterError
 from ergsim.robot.model import Configuration
 
 
-class JointPositionConstraint(Constraint):
+class JointPositionConstraint(InfluenceConstraint):
     """q_min ≤ q ≤ q_max.
 
     Repulsion, eq. (16), for each joint i:
@@ -26,6 +25,7 @@ class JointPositionConstraint(Constraint):
     """
 
     kind = "joint_position"
+    unit = "rad"
 
     def __init__(
         self,
@@ -37,20 +37,13 @@ class JointPositionConstraint(Constraint):
         name: str = "joint_position",
         dsm: bool = True,
     ) -> None:
-        super().__init__(name, kappa, dsm)
+        super().__init__(name, kappa, delta, zeta, dsm)
         self.q_min = checks.vector(f"{name}.q_min", q_min)
         self.q_max = checks.vector(f"{name}.q_max", q_max, self.q_min.shape[0])
-        self.delta = checks.nonnegative(f"{name}.delta", delta)
-        self.zeta = checks.positive(f"{name}.zeta", zeta)
-        if self.zeta <= self.delta:
-            raise ParameterError(f"{name}.zeta", f"must exceed delta ({self.delta} rad), got {self.zeta} rad")
 
     def repulsion(self, config: Configuration) -> np.ndarray:
         q_v = config.q
-        width = self.zeta - self.delta
-        from_lower = np.maximum((self.zeta - np.abs(q_v - self.q_min)) / width, 0.0)
-        from_upper = np.maximum((self.zeta - np.abs(q_v - self.q_max)) / width, 0.0)
-        return from_lower - from_upper
+        return self._amplitude(np.abs(q_v - self.q_min)) - self._amplitude(np.abs(q_v - self.q_max))
 
     def margin(self, prediction: Prediction) -> float:
         q = prediction.q

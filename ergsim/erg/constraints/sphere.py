@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from ergsim import checks
-from ergsim.erg.constraints.base import ObstacleConstraint
+from ergsim.erg.constraints.base import SegmentObstacleConstraint
 from ergsim.erg.geometry import point_segment, segments
-from ergsim.robot.model import Configuration
 
 
-class SphereConstraint(ObstacleConstraint):
+class SphereConstraint(SegmentObstacleConstraint):
     """‖p^s_ij − c^s_j‖ ≥ r^s_j for every link i, with p^s_ij the point of link i closest to
     the centre (Appendix A, eqs. 44-47).
 
@@ -41,20 +40,16 @@ class SphereConstraint(ObstacleConstraint):
         super().__init__(name, kappa, delta, zeta, eta, dsm)
         self.move(center, radius)
 
-    def move(self, center: np.ndarray, radius: float | None = None) -> None:
-        """Move the sphere (dynamic obstacles): new centre (m) and optionally radius (m)."""
-        self.center = checks.vector(f"{self.name}.center", center, 3)
+    def move(self, center: np.ndarray, radius: float | None = None, *, checked: bool = False) -> None:
+        """Move the sphere (dynamic obstacles): new centre (m) and optionally radius (m).
+
+        ``checked=True`` takes ``center`` as it is, for a caller that has already made it a
+        finite float array of shape (3,) (the body-part geometry, every control tick)."""
+        self.center = center if checked else checks.vector(f"{self.name}.center", center, 3)
         if radius is not None:
             self.radius = checks.positive(f"{self.name}.radius", radius)
 
-    def clearances(self, points: np.ndarray) -> np.ndarray:
+    def _closest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         starts, ends = segments(points)
-        _, closest = point_segment(starts, ends, self.center)
-        return np.linalg.norm(closest - self.center, axis=-1) - self.radius
-
-    def repulsion_terms(self, config: Configuration) -> np.ndarray:
-        starts, ends = segments(config.points)
         lam, closest = point_segment(starts, ends, self.center)
-        directions = closest - self.center
-        clearances = np.linalg.norm(directions, axis=-1) - self.radius
-        return self._link_repulsion_terms(config, lam, directions, clearances)
+        return lam, closest - self.center

@@ -87,16 +87,17 @@ class TerminalClearanceConstraint(Constraint):
         self.segment_bound = np.maximum(self.point_bound[:-1], self.point_bound[1:])
         self._cache: tuple[bytes, float] | None = None
 
-    def bounds(self, obstacle: ObstacleConstraint, count: int) -> np.ndarray:
-        """The b of each entry of ``obstacle.clearances``: per point (walls) or per segment."""
-        return self.point_bound if count == self.point_bound.shape[0] else self.segment_bound
+    def bounds(self, obstacle: ObstacleConstraint) -> np.ndarray:
+        """The b of each entry of ``obstacle.clearances``: per point if the obstacle's
+        clearances are (``per_point``, walls), else per segment (spheres, cylinders)."""
+        return self.point_bound if obstacle.per_point else self.segment_bound
 
     def gamma_from_points(self, points: np.ndarray) -> float:
         """Γ for the arm at rest with joint points ``points`` (n+1, 3), J; ∞ without obstacles."""
         gamma = np.inf
         for obstacle in self.obstacles:
             slack = np.maximum(obstacle.clearances(points) - obstacle.delta, 0.0)
-            bound = self.bounds(obstacle, slack.shape[0])
+            bound = self.bounds(obstacle)
             moving = bound > 0.0  # points no joint can move (the base) never limit Γ
             if np.any(moving):
                 gamma = min(gamma, float((slack[moving] ** 2 / (2.0 * bound[moving] ** 2)).min()))

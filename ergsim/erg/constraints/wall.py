@@ -27,6 +27,7 @@ class WallConstraint(ObstacleConstraint):
     """
 
     kind = "wall"
+    per_point = True
 
     def __init__(
         self,

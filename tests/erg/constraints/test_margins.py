@@ -88,8 +88,10 @@ def test_cylinder_margin_eq40():
 
 
 def test_terminal_energy_margin_eq41():
-    prediction = hand_built_prediction(seed=8, terminal_energy=4.5)
-    assert TerminalEnergyConstraint(12.0, 7.5).margin(prediction) == pytest.approx(7.5)
+    # E_term − V = 12 − 3.25 = 8.75 J, distinct from E_term, V and κ (a margin returning any
+    # parameter, or κ (E_term − V), fails).
+    prediction = hand_built_prediction(seed=8, terminal_energy=3.25)
+    assert TerminalEnergyConstraint(12.0, 7.5).margin(prediction) == pytest.approx(8.75)
 
 
 def test_margins_are_negative_when_the_prediction_crosses(limits):
@@ -119,7 +121,11 @@ def test_margins_are_negative_when_the_prediction_crosses(limits):
         (lambda: SphereConstraint("head", [0, 0], 0.1, 150, 0.01, 0.4), r"^head.center: expected 3 values"),
         (lambda: CylinderConstraint("arm", [0, 0, 0], [0, 0, 1], 0.05, -1, 0.01, 0.4), r"^arm.kappa: must be > 0"),
         (lambda: WallConstraint("wall", [0, 0, 0], 0.5, 100, 0.01, 0.25), r"^wall.normal: must be a non-zero"),
-        (lambda: WallConstraint("wall", [1, 0, 0], 0.5, 100, 0.3, 0.25), r"^wall.zeta: must exceed delta"),
+        (lambda: WallConstraint("wall", [1, 0, 0], 0.5, 100, 0.3, 0.25), r"^wall.zeta: must exceed delta \(0.3 m\)"),
+        (
+            lambda: JointPositionConstraint(-np.ones(7), np.ones(7), 115, 0.2, 0.15),
+            r"^joint_position.zeta: must exceed delta \(0.2 rad\), got 0.15 rad",
+        ),
         (lambda: WallConstraint("wall", [1, 0, 0], float("nan"), 100, 0.01, 0.25), r"^wall.d: must be finite"),
         (lambda: TerminalEnergyConstraint(-12.0, 7.5), r"^terminal_energy.e_term: must be > 0"),
         (lambda: TorqueConstraint([87.0] * 6 + [0.0], 9.0), r"^torque.tau_max: values must be > 0"),

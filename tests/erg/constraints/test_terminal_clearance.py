@@ -31,6 +31,37 @@ def test_lever_arms_bound_the_distance_to_each_joint_axis(robot, limits):
                 assert axis_distance(robot, q, joint, point) <= lever[point, joint] + 1e-12
 
 
+def first_principles_lever(robot):
+    """ℓ_ij, (n+1, n), m, rebuilt from the robot's joint placements without :func:`lever_arms`.
+
+    Link m (0-based) runs from point m to point m+1; its length d_m is the norm of the fixed
+    translation that places joint m+2 (Pinocchio's 1-based joint index) in the frame of joint
+    m+1, or of the end-effector offset for the last link. Joint j turns everything from point
+    j out, so ℓ_ij = d_j + … + d_{i−1} (zero for i <= j).
+    """
+    n = robot.nq
+    lengths = [float(np.linalg.norm(robot.model.jointPlacements[m + 2].translation)) for m in range(n - 1)]
+    lengths.append(float(np.linalg.norm(robot.ee_offset[:3, 3])))
+    # The rigid links keep these lengths in every configuration.
+    for q in (Q0, Q0 + 0.3):
+        np.testing.assert_allclose(np.linalg.norm(np.diff(robot.joint_points(q), axis=0), axis=1), lengths, atol=1e-12)
+    return np.array([[sum(lengths[j:i]) for j in range(n)] for i in range(n + 1)])
+
+
+def first_principles_bounds(robot, kp):
+    """b_i = ‖K_P^{-1/2} ℓ_i‖ per point (n+1,) and max(b_i, b_{i+1}) per segment (n,), m/√J."""
+    point = np.sqrt((first_principles_lever(robot) ** 2 / kp).sum(axis=1))
+    return point, np.maximum(point[:-1], point[1:])
+
+
+def test_bounds_equal_a_first_principles_recomputation(robot):
+    point, segment = first_principles_bounds(robot, KP)
+    gamma = TerminalClearanceConstraint(robot, KP, [], kappa=7.5)
+    np.testing.assert_allclose(gamma.point_bound, point, rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose(gamma.segment_bound, segment, rtol=1e-12, atol=0.0)
+    assert point[0] == point[1] == 0.0 and np.all(point[2:] > 0.0)  # p_1 = p_2 on joint 1's axis: never moved
+
+
 def test_point_displacement_bound_against_sampling(robot, limits):
     gamma = TerminalClearanceConstraint(robot, KP, [], kappa=7.5)
     rng = np.random.default_rng(62)
@@ -56,9 +87,16 @@ def obstacles_around(points, rng):
     ]
 
 
-def test_inside_gamma_no_point_of_the_arm_comes_closer_than_delta(robot, limits):
-    """For random q_v and random e with ½ eᵀ K_P e <= Γ(q_v): every segment keeps its obstacle
-    clearance above δ (the bound says: above c − b √(2V) >= δ)."""
+def test_inside_gamma_no_point_of_the_arm_comes_closer_than_its_bound(robot, limits):
+    """For random q_v and random e with V = ½ eᵀ K_P e <= Γ(q_v): each point p_i moves at most
+    b_i √(2V), so no clearance c_k (per point or segment k) drops below c_k(q_v) − b_k √(2V),
+    and none below δ (which V <= Γ guarantees).
+
+    Half of the e point along K_P^{-1} ℓ_i for a random point i, where the Cauchy-Schwarz step
+    is tight: there the bound is within 1/√2 of p_3's true displacement (joints 1 and 2 move
+    p_3 at right angles), so a bound 0.7 times this one fails.
+    """
+    lever = first_principles_lever(robot)
     rng = np.random.default_rng(63)
     checked = 0
     for q_v in random_configurations(limits, 60, seed=63):
@@ -67,13 +105,20 @@ def test_inside_gamma_no_point_of_the_arm_comes_closer_than_delta(robot, limits)
         if not obstacles:
             continue
         gamma = TerminalClearanceConstraint(robot, KP, obstacles, kappa=7.5)
-        bound = gamma.gamma(q_v)
-        assert bound > 0.0
+        limit = gamma.gamma(q_v)
+        assert limit > 0.0
         for _ in range(25):
-            e = rng.normal(size=7)
-            e *= np.sqrt(2.0 * bound * rng.uniform(0.2, 1.0) / float(e @ (KP * e)))  # ½ eᵀ K_P e <= Γ
+            aligned = rng.choice([-1.0, 1.0]) * lever[rng.integers(2, 8)] / KP  # along K_P^{-1} ℓ_i
+            e = rng.normal(size=7) if rng.uniform() < 0.5 else aligned
+            energy = limit * rng.uniform(0.2, 1.0)
+            e *= np.sqrt(2.0 * energy / float(e @ (KP * e)))  # ½ eᵀ K_P e = energy <= Γ
             moved = robot.joint_points(q_v + e)
+            reach = np.sqrt(2.0 * energy)
+            displacement = np.linalg.norm(moved - points, axis=1)
+            assert np.all(displacement <= gamma.point_bound * reach + 1e-12)
             for obstacle in obstacles:
+                floor = obstacle.clearances(points) - gamma.bounds(obstacle) * reach
+                assert np.all(obstacle.clearances(moved) >= floor - 1e-12), obstacle.name
                 assert obstacle.clearance(moved) >= obstacle.delta - 1e-9, obstacle.name
             checked += 1
     assert checked > 500
@@ -85,7 +130,8 @@ def test_gamma_is_the_least_slack_squared_over_twice_the_bound_squared(robot):
     ball = SphereConstraint("ball", hand + [0.0, 0.0, 0.3], 0.1, 150, 0.01, 0.4)
     gamma = TerminalClearanceConstraint(robot, KP, [ball], kappa=7.5)
     slack = ball.clearances(points) - 0.01
-    expected = min(slack[i] ** 2 / (2 * gamma.segment_bound[i] ** 2) for i in range(7) if gamma.segment_bound[i] > 0)
+    _, bounds = first_principles_bounds(robot, KP)
+    expected = min(slack[i] ** 2 / (2 * bounds[i] ** 2) for i in range(7) if bounds[i] > 0)
     assert gamma.gamma(Q0) == pytest.approx(expected)
     assert gamma.steady_state_margin(robot.configuration(Q0)) == np.inf  # at rest V = 0 <= Γ
     assert TerminalClearanceConstraint(robot, KP, [], kappa=7.5).gamma(Q0) == np.inf
@@ -98,7 +144,7 @@ def test_terminal_margin_equals_a_direct_recomputation(robot):
     q_v = Q0 + np.array([0.2, 0.1, 0.0, 0.1, 0.0, 0.0, 0.0])
     prediction = Predictor(robot, KP, KD).predict(Q0, np.zeros(7), q_v)
     slack = wall.clearances(robot.joint_points(q_v)) - 0.01
-    bounds = gamma.point_bound
+    bounds, _ = first_principles_bounds(robot, KP)
     direct = min(slack[i] ** 2 / (2 * bounds[i] ** 2) for i in range(8) if bounds[i] > 0)
     assert gamma.margin(prediction) == pytest.approx(direct - prediction.terminal_energy)
     # Within δ of the wall Γ = 0: the margin is −V, and Δ = 0 unless the arm is at rest.
