@@ -29,6 +29,7 @@ from typing import TypeVar
 
 import numpy as np
 
+from ergsim import checks
 from ergsim.errors import ErgsimError, ParameterError
 
 #: The interpolation schemes of :class:`MarkerTrace`.
@@ -219,7 +220,7 @@ class MarkerTrace:
 
         The last sample is at the last whole period not after :attr:`end_time`.
         """
-        rate = _positive("rate", rate)
+        rate = checks.positive("rate", rate)
         count = math.floor((self.end_time - float(self.times[0])) * rate + 1e-9) + 1
         if count < 2:
             raise TraceError(
@@ -248,16 +249,6 @@ class MarkerTrace:
             raise ParameterError("translation", f"expected 3 finite numbers, got {np.asarray(translation).tolist()}")
         positions = self.positions @ rot.T + shift
         return MarkerTrace(self.markers, self.times, positions, self.source, self.interpolation)
-
-
-def _positive(name: str, value: float) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(name, f"expected a number, got {value!r}") from exc
-    if not math.isfinite(number) or number <= 0.0:
-        raise ParameterError(name, f"must be a finite number > 0, got {value!r}")
-    return number
 
 
 # --------------------------------------------------------------------------------------------

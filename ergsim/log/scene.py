@@ -14,7 +14,8 @@ as capsules, each obstacle of the scenario, and magenta lines from each obstacle
 point to the obstacle, labelled with the clearance (like the paper's RViz view, Fig. 11). A
 SceneUpdate replaces the entities with the same id, so every call returns the whole scene.
 
-The module imports only numpy; the closest-point routines (:mod:`ergsim.erg.geometry`) and
+The module imports only numpy (and the log's time stamps, :func:`ergsim.log.schemas.time_stamp`:
+the writer's); the closest-point routines (:mod:`ergsim.erg.geometry`) and
 Pinocchio are imported on first use, so that ``import ergsim.log`` stays light.
 """
 
@@ -28,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ergsim.errors import ParameterError
+from ergsim.log.schemas import time_stamp
 
 #: Radius of the capsule drawn around each robot segment, m. Visual only: the ERG's clearances
 #: are measured to the segments themselves (its δ and ζ margins stand for the links' thickness).
@@ -58,21 +60,10 @@ DISTANCES_ID = "distances"
 MIN_LENGTH = 1e-9
 
 _TINY = 1e-12  # m: closer to a centre or axis than this, the direction to it is rounding noise
-_NS_PER_S = 1_000_000_000
-_MAX_T = 1.8e10  # s, as the writer
 _LINE_LIST = 2
 
 
 # -- small pieces -------------------------------------------------------------------------------
-
-
-def _stamp(t: float) -> tuple[float, dict[str, int]]:
-    """t (s) as a float and as Foxglove time {sec, nsec}, rounded to the ns as the writer does."""
-    t = float(t)
-    if not 0.0 <= t < _MAX_T:  # also rejects NaN
-        raise ParameterError("t", f"simulation time must be finite and >= 0 s, got {t!r}")
-    sec, nsec = divmod(round(t * 1e9), _NS_PER_S)
-    return t, {"sec": sec, "nsec": nsec}
 
 
 def _xyz(p: Sequence[float]) -> dict[str, float]:
@@ -417,7 +408,7 @@ def scene_update(
         ParameterError: bad t or points, an obstacle that is not a wall, sphere or cylinder,
             or a duplicate or reserved obstacle name.
     """
-    t, stamp = _stamp(t)
+    t, _, stamp = time_stamp(t)
     array = _points(points)
     kinds = [_kind(obstacle) for obstacle in obstacles]
     names = [str(obstacle.name) for obstacle in obstacles]
@@ -456,7 +447,7 @@ def frame_transforms(t: float, placements: Sequence[tuple[str, np.ndarray]], par
             orthonormal with determinant 1 within 1e-6, last row 0 0 0 1), a repeated child or
             the parent as a child.
     """
-    t, stamp = _stamp(t)
+    t, _, stamp = time_stamp(t)
     children = [str(child) for child, _ in placements]
     if len(set(children)) != len(children) or parent in children:
         raise ParameterError("placements", f"child frames must be unique and not {parent!r}, got {children}")

@@ -51,6 +51,23 @@ ABSENT_NOTE = " Left out when not finite (NaN or ±inf)."
 LIMIT_NAMES: tuple[str, ...] = ("joint_position", "joint_velocity", "torque")
 #: The timed parts of an ERG tick in /erg/state ``compute_ms`` (GovernorStep.compute_ms).
 COMPUTE_PARTS: tuple[str, ...] = ("nf", "prediction", "margins", "dsm", "safeguard", "total")
+#: The parts that split a tick without overlap, and the total (``dsm`` is ``prediction`` +
+#: ``margins``): the bars of Fig. 14 (:func:`ergsim.plot.compute_time`) and ``ergsim bench``.
+COMPUTE_BREAKDOWN: tuple[str, ...] = tuple(part for part in COMPUTE_PARTS if part != "dsm")
+#: The run statuses of DESIGN.md (summary.json ``status``, the log's footer; ``expect: status``).
+STATUSES: tuple[str, ...] = ("completed", "interrupted", "failed", "halted_by_reflex")
+#: Franka's reflexes (``/events`` reflex ``data.kind``, summary.json ``max_violation``,
+#: ``expect: reflexes``), as :class:`ergsim.sim.ReflexMonitor` raises them.
+REFLEX_KINDS: tuple[str, ...] = (
+    "torque",
+    "joint_position",
+    "joint_velocity",
+    "ee_linear_velocity",
+    "ee_angular_velocity",
+)
+#: Latest simulation time a log holds, s: keeps log_time (ns) well inside uint64.
+MAX_TIME = 1.8e10
+_NS_PER_S = 1_000_000_000
 
 _LIMIT_UNITS = {
     "joint_position": "the least distance of a joint to its position limits, rad",
@@ -65,6 +82,17 @@ _COMPUTE_PARTS = {
     "safeguard": "the safeguard's extra predictions",
     "total": "the whole tick",
 }
+
+
+def time_stamp(t: float) -> tuple[float, int, dict[str, int]]:
+    """Simulation time ``t`` (s) as the log writes it: a float, the MCAP log time (ns, rounded)
+    and Foxglove time {sec, nsec}. ParameterError unless 0 <= t < :data:`MAX_TIME`."""
+    t = float(t)
+    if not 0.0 <= t < MAX_TIME:  # also rejects NaN
+        raise ParameterError("t", f"simulation time must be finite and >= 0 s, got {t!r}")
+    ns = round(t * 1e9)
+    sec, nsec = divmod(ns, _NS_PER_S)
+    return t, ns, {"sec": sec, "nsec": nsec}
 
 
 def names_of(label: str, names: Sequence[str]) -> tuple[str, ...]:

@@ -34,23 +34,20 @@ from ergsim.log.schemas import (
     LIMIT_NAMES,
     LOG_LEVELS,
     SCENE_TOPIC,
+    STATUSES,
     TF_TOPIC,
     channels,
     names_of,
     schema_bytes,
+    time_stamp,
 )
 
 #: Uncompressed size at which a chunk is compressed and written, bytes. A hard kill loses at
 #: most this much (about a quarter of a second of a 1 kHz run).
 CHUNK_SIZE = 256 * 1024
 
-#: The run statuses of DESIGN.md ("summary.json").
-STATUSES = ("completed", "interrupted", "failed", "halted_by_reflex")
-
 PARTIAL_SUFFIX = ".partial"
 
-_NS_PER_S = 1_000_000_000
-_MAX_T = 1.8e10  # s; keeps log_time (ns) well inside uint64
 _ENCODE = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode
 _CLEARANCE_KEYS = frozenset(("clearance", "mesh_clearance", "perceived_clearance"))
 _RESERVED_SCENARIO_KEYS = frozenset(("name", "yaml"))
@@ -278,14 +275,6 @@ class RunLog:
 
     # -- hot path -------------------------------------------------------------------------------
 
-    def _time(self, t: float) -> tuple[float, int, dict[str, int]]:
-        t = float(t)
-        if not 0.0 <= t < _MAX_T:  # also rejects NaN
-            raise ParameterError("t", f"simulation time must be finite and >= 0 s, got {t!r}")
-        ns = round(t * 1e9)
-        sec, nsec = divmod(ns, _NS_PER_S)
-        return t, ns, {"sec": sec, "nsec": nsec}
-
     def _write(self, channel_id: int, ns: int, message: dict[str, Any], vectors: Sequence[str] = ()) -> None:
         """Encode and add ``message``; its only floats that may be non-finite are in ``vectors``
         (the rest was filtered), so an encoding failure names the vector (ParameterError)."""
@@ -306,7 +295,7 @@ class RunLog:
     ) -> None:
         """Log ``/robot/joint_state`` at simulation time t (s): q (rad), dq (rad/s), commanded and
         applied torques (Nm)."""
-        t, ns, stamp = self._time(t)
+        t, ns, stamp = time_stamp(t)
         self._write(
             self._joint_state_id,
             ns,
@@ -342,7 +331,7 @@ class RunLog:
         finite (a term is −inf when the prediction diverged) are left out of the message. The
         names of ``delta_terms`` and ``compute_ms`` must be among those declared to RunLog
         (``constraint_names``, ``compute_parts``), and the vectors finite (ParameterError)."""
-        t, ns, stamp = self._time(t)
+        t, ns, stamp = time_stamp(t)
         message = {
             "timestamp": stamp,
             "t": t,
@@ -377,7 +366,7 @@ class RunLog:
         ``limit_names``), and ``perceived_clearance`` is for the ``perceived_names`` only
         (ParameterError).
         """
-        t, ns, stamp = self._time(t)
+        t, ns, stamp = time_stamp(t)
         known, perceived = self._obstacles, self._perceived
         if known is not None and obstacles.keys() - known:
             raise ParameterError("obstacles", _unknown(obstacles.keys() - known, known))
@@ -424,7 +413,7 @@ class RunLog:
         """
         if level not in LOG_LEVELS:
             raise ParameterError("level", f"must be one of {', '.join(LOG_LEVELS)}, got {level!r}")
-        t, ns, stamp = self._time(t)
+        t, ns, stamp = time_stamp(t)
         self._write(
             self._events_id,
             ns,
@@ -443,7 +432,7 @@ class RunLog:
 
     def _built(self, channel_id: int, t: float, message: Mapping[str, Any], name: str) -> None:
         """Write a message made by a builder of :mod:`ergsim.log.scene` as it is, at log time t."""
-        t, ns, _ = self._time(t)
+        t, ns, _ = time_stamp(t)
         if not isinstance(message, Mapping):
             raise ParameterError(name, f"expected a message dict, got {type(message).__name__}")
         if "t" in message and message["t"] != t:

@@ -18,7 +18,7 @@ import numpy as np
 import yaml
 
 from ergsim.errors import ErgsimError
-from ergsim.log import CLEARANCE_TOPIC, ERG_STATE_TOPIC, EVENTS_TOPIC, JOINT_STATE_TOPIC, RunLogContents
+from ergsim.log import CLEARANCE_TOPIC, ERG_STATE_TOPIC, EVENTS_TOPIC, JOINT_STATE_TOPIC, LogError, RunLogContents
 
 #: Rate at which 1 kHz joint states are plotted, Hz (the ERG's rate in the paper).
 PLOT_RATE = 100.0
@@ -48,6 +48,14 @@ def _stack(rows: list[Any], width: int | None = None) -> np.ndarray:
 
 def _number(value: Any) -> float:
     return np.nan if value is None else float(value)
+
+
+def _keys(messages: list[dict], field: str, first: Sequence[str] = ()) -> list[str]:
+    """``first``, then the keys of every message's ``field`` mapping, each once, in order of appearance."""
+    names: dict[str, None] = dict.fromkeys(first)
+    for m in messages:
+        names.update(dict.fromkeys(m.get(field, {})))
+    return list(names)
 
 
 class RunData:
@@ -135,10 +143,7 @@ class RunData:
     @cached_property
     def term_names(self) -> list[str]:
         """Names of the DSM terms κ_k·margin_k: those declared, then any others in log order."""
-        names: dict[str, None] = dict.fromkeys(self.declared_terms)
-        for m in self._messages(ERG_STATE_TOPIC):
-            names.update(dict.fromkeys(m.get("delta_terms", {})))
-        return list(names)
+        return _keys(self._messages(ERG_STATE_TOPIC), "delta_terms", self.declared_terms)
 
     def term(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """One DSM term κ·margin over the ERG ticks (dimensionless), and a mask of the ticks
@@ -161,10 +166,8 @@ class RunData:
 
     @cached_property
     def compute_parts(self) -> list[str]:
-        names: dict[str, None] = {}
-        for m in self._messages(ERG_STATE_TOPIC):
-            names.update(dict.fromkeys(m.get("compute_ms", {})))
-        return list(names)
+        """The timed parts of an ERG tick that the log holds, in log order."""
+        return _keys(self._messages(ERG_STATE_TOPIC), "compute_ms")
 
     # -- /robot/joint_state --------------------------------------------------------------
     @cached_property
@@ -240,10 +243,8 @@ class RunData:
 
     @cached_property
     def obstacle_names(self) -> list[str]:
-        names: dict[str, None] = {}
-        for m in self._messages(CLEARANCE_TOPIC):
-            names.update(dict.fromkeys(m.get("obstacles", {})))
-        return list(names)
+        """The obstacles of /constraints/clearance, in log order."""
+        return _keys(self._messages(CLEARANCE_TOPIC), "obstacles")
 
     def clearance(self, obstacle: str, kind: str) -> np.ndarray | None:
         """One clearance of one obstacle over the clearance ticks, m (NaN where null or absent);
@@ -294,16 +295,32 @@ class RunData:
 
     # -- the robot ------------------------------------------------------------------------
     @cached_property
-    def robot(self):
-        """The Pinocchio :class:`~ergsim.robot.RobotModel` of the logged robot (hand, payload)."""
-        from ergsim.robot import PandaDescription, Payload, RobotModel
+    def description(self):
+        """The :class:`~ergsim.robot.PandaDescription` of the logged run: the scenario's
+        ``robot.hand`` and ``robot.payload``, read with the scenario schema's defaults (no hand,
+        no payload) and built as :func:`ergsim.build.build_description` builds the run's.
 
-        robot = self.scenario.get("robot") or {}
-        payload = robot.get("payload")
-        built = None
-        if payload and float(payload.get("mass") or 0.0) > 0.0:
-            built = Payload(float(payload["mass"]), payload.get("com") or [0.0, 0.0, 0.0], payload.get("inertia"))
-        return RobotModel(PandaDescription(hand=bool(robot.get("hand", True)), payload=built))
+        Raises:
+            LogError: the logged scenario's hand or payload is invalid (the message names the log).
+        """
+        from ergsim.robot import PandaDescription, Payload
+        from ergsim.scenario import ScenarioError
+        from ergsim.scenario.schema import robot_body
+
+        try:
+            hand, payload = robot_body(self.scenario.get("robot", {}), f"{self.contents.path} (scenario metadata)")
+        except ScenarioError as error:
+            raise LogError(str(error)) from error
+        # as ergsim.build.build_description (which takes a whole Scenario)
+        built = None if payload is None else Payload(payload.mass, payload.com, payload.inertia)
+        return PandaDescription(hand=hand, payload=built)
+
+    @cached_property
+    def robot(self):
+        """The Pinocchio :class:`~ergsim.robot.RobotModel` of the logged robot (:attr:`description`)."""
+        from ergsim.robot import RobotModel
+
+        return RobotModel(self.description)
 
     def end_effector(self, q: np.ndarray) -> np.ndarray:
         """End-effector point p_{n+1} = RobotModel.joint_points(q)[-1] for each row of q, (n, 3), m.

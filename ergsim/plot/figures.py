@@ -28,6 +28,7 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter
 
 from ergsim.log import RunLogContents
+from ergsim.log.schemas import COMPUTE_BREAKDOWN
 from ergsim.plot.data import NothingToPlot, RunData, unique_labels
 from ergsim.plot.style import (
     BOUNDARY,
@@ -59,8 +60,8 @@ TERM_TITLES = {
     "terminal_energy": r"$\Delta^{E_{term}}$  terminal energy, eq. (41)",
 }
 
-#: Compute-time parts of one ERG tick shown in :func:`compute_time` (Fig. 14), in this order.
-COMPUTE_PARTS = ("nf", "prediction", "margins", "safeguard", "total")
+#: How :func:`compute_time` (Fig. 14) names the parts of an ERG tick; it shows those of
+#: :data:`ergsim.log.schemas.COMPUTE_BREAKDOWN`, in that order.
 COMPUTE_NAMES = {
     "nf": "NF",
     "prediction": "prediction",
@@ -266,7 +267,7 @@ def dsm(logs: LogsLike) -> Figure:
     delta_ax.yaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
     for ax in [delta_ax, *term_axes]:
         ax.yaxis.set_label_coords(-0.06, 0.5)
-    _finish_time_axes([delta_ax, *term_axes], shown, [([delta_ax, *term_axes])[-1]])
+    _finish_time_axes([delta_ax, *term_axes], shown, [(term_axes or [delta_ax])[-1]])
     left_out = _left_out(shown, runs, "ERG off")
     set_title(figure, "Dynamic safety margin Δ and its terms", shown, "Figs. 4, 6, 8, 12", left_out=left_out)
     handles = [
@@ -392,7 +393,7 @@ def compute_time(logs: LogsLike) -> Figure:
     shown = [log for log in runs if log.has_erg and log.compute_parts]
     if not shown:
         raise NothingToPlot("no ERG compute times in the logs (ERG off)")
-    parts = [p for p in COMPUTE_PARTS if any(p in log.compute_parts for log in shown)]
+    parts = [p for p in COMPUTE_BREAKDOWN if any(p in log.compute_parts for log in shown)]
     figure = new_figure(10, 4.8)
     bars_ax, hist_ax = figure.subplots(1, 2, width_ratios=[1.25, 1.0])
     width = 0.8 / len(shown)

@@ -14,6 +14,7 @@ returns two dictionaries:
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import math
 import re
@@ -239,10 +240,33 @@ class Vector(Field):
 
 
 def frozen_array(values: Sequence[float] | np.ndarray) -> np.ndarray:
-    """A read-only 1-D float array (the scenario objects are immutable)."""
+    """A read-only float array, e.g. a vector or a rotation matrix (the scenario objects are immutable)."""
     array = np.array(values, dtype=float)
     array.setflags(write=False)
     return array
+
+
+class ByValue:
+    """Equality of a dataclass field by field, numpy arrays by value (such dataclasses are unhashable)."""
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return all(
+            equal(getattr(self, f.name), getattr(other, f.name))
+            for f in dataclasses.fields(self)  # type: ignore[arg-type]
+        )
+
+
+def equal(a: object, b: object) -> bool:
+    """``a == b``, with numpy arrays (also inside tuples) compared by shape and value."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape and np.array_equal(a, b)
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(equal(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
 
 
 class Block(Field):
@@ -341,6 +365,20 @@ def read_mapping(
         if key == switch and values[key] is False:
             demand = False
     return values, plain
+
+
+def whole_multiple(report: Report, path: KeyPath, rates: Any, slow: str, what: str) -> None:
+    """Report at ``path`` unless the control rate is a whole multiple (≥ 1) of ``rates[slow]``,
+    the ``what`` rate (the loop runs that part every n-th control tick); silent if a rate is invalid."""
+    if not ok(rates) or not ok(rates["control"], rates[slow]):
+        return
+    ratio = rates["control"] / rates[slow]
+    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+        report.error(
+            path,
+            f"the control rate ({fmt(rates['control'])} Hz) must be a whole multiple of the {what} rate "
+            f"({fmt(rates[slow])} Hz)",
+        )
 
 
 def ok(*values: object) -> bool:

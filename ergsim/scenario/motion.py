@@ -43,13 +43,14 @@ from typing import Any
 import numpy as np
 
 from ergsim.pose import rotation_from_rpy_deg
-from ergsim.scenario.errors import KeyPath, Report
+from ergsim.scenario.errors import OVERRIDE_FILE, KeyPath, Report
 from ergsim.scenario.fields import (
     BAD,
     OMIT,
     REQUIRED,
     Block,
     Boolean,
+    ByValue,
     Field,
     Integer,
     Items,
@@ -62,6 +63,7 @@ from ergsim.scenario.fields import (
     ok,
     show,
     suggest,
+    whole_multiple,
 )
 
 # --------------------------------------------------------------------------------------------
@@ -141,7 +143,7 @@ POSE_TABLE = {
 
 
 @dataclass(frozen=True, eq=False)
-class TraceSpec:
+class TraceSpec(ByValue):
     """A marker trace and how to read it. ``kind``: ``"csv"``, ``"c3d"`` or ``"keyframes"``;
     ``path``: the file (absolute) or None; ``markers``: scenario name → file label (None: the
     file's labels); ``rotation`` (3×3) and ``translation`` (m) map the capture frame into the
@@ -155,25 +157,6 @@ class TraceSpec:
     rotation: np.ndarray
     translation: np.ndarray
     max_gap: float
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, TraceSpec):
-            return NotImplemented
-        return self._key() == other._key()
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def _key(self) -> tuple:
-        return (
-            self.kind,
-            self.path,
-            self.units,
-            self.markers,
-            self.keyframes,
-            self.rotation.tobytes(),
-            self.translation.tobytes(),
-            self.max_gap,
-        )
 
     def load(self):
         """The trace in the robot base frame (a :class:`ergsim.human.MarkerTrace`), cached."""
@@ -218,7 +201,7 @@ class PerceptionSpec:
 
 
 @dataclass(frozen=True, eq=False)
-class PlateSpec:
+class PlateSpec(ByValue):
     """A hand-held plate of ≥ 3 markers whose pose, ``offset`` m along its normal (oriented
     towards ``up``), is the end-effector reference (paper Sec. V-D2: 25 cm)."""
 
@@ -227,37 +210,14 @@ class PlateSpec:
     offset: float
     up: np.ndarray
 
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, PlateSpec):
-            return NotImplemented
-        return (self.trace, self.markers, self.offset, self.up.tobytes()) == (
-            other.trace,
-            other.markers,
-            other.offset,
-            other.up.tobytes(),
-        )
-
-    __hash__ = None  # type: ignore[assignment]
-
 
 @dataclass(frozen=True, eq=False)
-class PoseKeyframe:
+class PoseKeyframe(ByValue):
     """From ``t`` (s): end-effector ``position`` (m) and ``rotation`` (3×3), base frame."""
 
     t: float
     position: np.ndarray
     rotation: np.ndarray
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, PoseKeyframe):
-            return NotImplemented
-        return (self.t, self.position.tobytes(), self.rotation.tobytes()) == (
-            other.t,
-            other.position.tobytes(),
-            other.rotation.tobytes(),
-        )
-
-    __hash__ = None  # type: ignore[assignment]
 
 
 @dataclass(frozen=True)
@@ -278,7 +238,7 @@ class PoseReferenceSpec:
 
 def _file_of(report: Report, path: KeyPath) -> Path:
     file, _ = report.where(path)
-    return Path(file).parent if file and file != "--set" else Path.cwd()
+    return Path(file).parent if file and file != OVERRIDE_FILE else Path.cwd()
 
 
 def read_trace(report: Report, here: KeyPath, values: dict[str, Any], duration: object) -> TraceSpec | None:
@@ -319,7 +279,7 @@ def read_trace(report: Report, here: KeyPath, values: dict[str, Any], duration: 
         units=values["units"],
         markers=markers,
         keyframes=keyframes,
-        rotation=frozen_rotation(rotation_from_rpy_deg(frame["rpy_deg"])),
+        rotation=frozen_array(rotation_from_rpy_deg(frame["rpy_deg"])),
         translation=frozen_array(frame["translation"]),
         max_gap=values["max_gap"],
     )
@@ -335,12 +295,6 @@ def read_trace(report: Report, here: KeyPath, values: dict[str, Any], duration: 
         )
         return None
     return spec
-
-
-def frozen_rotation(matrix: np.ndarray) -> np.ndarray:
-    array = np.array(matrix, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 def _marker_keyframes(report: Report, here: KeyPath, items) -> tuple | None:
@@ -396,47 +350,53 @@ def read_humans(report: Report, humans: tuple, duration: object) -> tuple[HumanS
         if not ok(human) or not ok(human["name"]):
             continue
         trace = read_trace(report, (*here, "trace"), human["trace"], duration)
-        parts = []
-        for part, table in PART_TABLES.items():
-            values = human[part]
-            if values is None:
-                continue
-            if not ok(values):
-                continue
-            if ok(values["delta"], values["zeta"]) and not values["zeta"] > values["delta"]:
-                report.error(
-                    (*here, part, "zeta"), f"must exceed delta ({fmt(values['delta'])} m), got {values['zeta']}"
-                )
-                continue
-            marker_keys = [key for key, field in table.items() if isinstance(field, String)]
-            names = tuple(values[key] for key in marker_keys)
-            if trace is not None:
-                present = trace.load().markers
-                for key, name in zip(marker_keys, names, strict=True):
-                    if name not in present:
-                        report.error(
-                            (*here, part, key),
-                            f"marker {name!r} is not in the trace{suggest(name, list(present))}",
-                        )
-            parts.append(
-                HumanPartSpec(
-                    name=f"{human['name']}_{part}",
-                    part=part,
-                    markers=names,
-                    wrist_shift=values.get("wrist_shift"),
-                    radius=values["radius"],
-                    delta=values["delta"],
-                    zeta=values["zeta"],
-                    kappa=values["kappa"],
-                    eta=values["eta"],
-                    dsm=values["dsm"],
-                )
-            )
-        if not parts:
+        given = [part for part in PART_TABLES if human[part] is not None]
+        if not given:
             report.error(here, "give at least one body part: head, upper_arm or lower_arm")
+        parts = []
+        for part in given:
+            spec = _read_part(report, (*here, part), f"{human['name']}_{part}", part, human[part], trace)
+            if spec is not None:
+                parts.append(spec)
         if trace is not None:
             built.append(HumanSpec(human["name"], trace, tuple(parts)))
     return tuple(built)
+
+
+def _read_part(
+    report: Report, here: KeyPath, name: str, part: str, values: Any, trace: TraceSpec | None
+) -> HumanPartSpec | None:
+    """Check one body part (ζ > δ, its markers distinct and in the trace) and build its spec;
+    None if the block itself is invalid. (A spec with invalid values is built all the same, so
+    that its obstacle name is still checked; the scenario is not built then.)"""
+    if not ok(values):
+        return None
+    if ok(values["delta"], values["zeta"]) and not values["zeta"] > values["delta"]:
+        report.error((*here, "zeta"), f"must exceed delta ({fmt(values['delta'])} m), got {fmt(values['zeta'])}")
+    marker_keys = [key for key, field in PART_TABLES[part].items() if isinstance(field, String)]
+    names = tuple(values[key] for key in marker_keys)
+    if len(names) == 2 and ok(*names) and names[0] == names[1]:
+        report.error(
+            (*here, marker_keys[1]),
+            f"must differ from the {marker_keys[0]} marker ({names[0]!r}): the cylinder runs from one to the other",
+        )
+    if trace is not None:
+        present = trace.load().markers
+        for key, marker in zip(marker_keys, names, strict=True):
+            if ok(marker) and marker not in present:
+                report.error((*here, key), f"marker {marker!r} is not in the trace{suggest(marker, list(present))}")
+    return HumanPartSpec(
+        name=name,
+        part=part,
+        markers=names,
+        wrist_shift=values.get("wrist_shift"),
+        radius=values["radius"],
+        delta=values["delta"],
+        zeta=values["zeta"],
+        kappa=values["kappa"],
+        eta=values["eta"],
+        dsm=values["dsm"],
+    )
 
 
 def read_perception(report: Report, values: dict[str, Any], rates: dict[str, Any]) -> PerceptionSpec | None:
@@ -444,14 +404,7 @@ def read_perception(report: Report, values: dict[str, Any], rates: dict[str, Any
         return None
     if ok(values["dropout"]) and not values["dropout"] < 1.0:
         report.error(("perception", "dropout"), f"must be < 1 (a probability), got {fmt(values['dropout'])}")
-    if ok(rates) and ok(rates["control"], rates["perception"]):
-        ratio = rates["control"] / rates["perception"]
-        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-            report.error(
-                ("rates", "perception"),
-                f"the control rate ({fmt(rates['control'])} Hz) must be a whole multiple of the perception "
-                f"rate ({fmt(rates['perception'])} Hz)",
-            )
+    whole_multiple(report, ("rates", "perception"), rates, "perception", "perception")
     if not ok(values["latency"], values["noise_std"], values["dropout"]):
         return None
     return PerceptionSpec(values["latency"], values["noise_std"], values["dropout"])
@@ -483,7 +436,7 @@ def read_pose(report: Report, values: dict[str, Any] | None, duration: object) -
                 )
             previous = item["t"]
             keyframes.append(
-                PoseKeyframe(item["t"], item["position"], frozen_rotation(rotation_from_rpy_deg(item["rpy_deg"])))
+                PoseKeyframe(item["t"], item["position"], frozen_array(rotation_from_rpy_deg(item["rpy_deg"])))
             )
         if not keyframes:
             report.error((*here, "keyframes"), "expected at least one keyframe")

@@ -10,20 +10,31 @@ every check passed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
-from ergsim.scenario.errors import KeyPath, Locations, Problem, Report, format_key, in_file_order
+from ergsim.log.schemas import REFLEX_KINDS, STATUSES
+from ergsim.scenario.errors import (
+    OVERRIDE_FILE,
+    KeyPath,
+    Locations,
+    Problem,
+    Report,
+    format_key,
+    in_file_order,
+)
 from ergsim.scenario.fields import (
     BAD,
     OMIT,
     REQUIRED,
     Block,
     Boolean,
+    ByValue,
     Field,
     Integer,
     Items,
@@ -38,6 +49,7 @@ from ergsim.scenario.fields import (
     read_mapping,
     show,
     suggest,
+    whole_multiple,
 )
 from ergsim.scenario.motion import (
     HUMAN_TABLE,
@@ -58,27 +70,8 @@ N_JOINTS = 7
 # --------------------------------------------------------------------------------------------
 
 
-class _Value:
-    """Equality field by field that compares numpy arrays by value (the dataclasses are unhashable)."""
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def __eq__(self, other: object) -> bool:
-        if other.__class__ is not self.__class__:
-            return NotImplemented
-        return all(_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))  # type: ignore[arg-type]
-
-
-def _equal(a: object, b: object) -> bool:
-    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        return isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape and np.array_equal(a, b)
-    if isinstance(a, tuple) and isinstance(b, tuple):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    return a == b
-
-
 @dataclass(frozen=True, eq=False)
-class Rates(_Value):
+class Rates(ByValue):
     """Loop rates (Hz): PD+g control and plant, ERG update, perception. control / erg is whole."""
 
     control: float
@@ -87,7 +80,7 @@ class Rates(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class PayloadSpec(_Value):
+class PayloadSpec(ByValue):
     """A mass tied to the flange: ``mass`` (kg), ``com`` (m, flange frame ``panda_link8``),
     ``inertia`` (kg m², about the COM, as given: 3 principal or 6 values ixx, ixy, ixz, iyy, iyz,
     izz) or None for a point mass."""
@@ -98,7 +91,7 @@ class PayloadSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class LimitsSpec(_Value):
+class LimitsSpec(ByValue):
     """Limits of constraints (2)-(5): ``tau_max`` (Nm), ``q_min``, ``q_max`` (rad), ``dq_max``
     (rad/s), end-effector ``ee_linear_speed_max`` (m/s) and ``ee_angular_speed_max`` (rad/s)."""
 
@@ -111,7 +104,7 @@ class LimitsSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class RobotSpec(_Value):
+class RobotSpec(ByValue):
     """The Panda: initial state ``q0`` (rad), ``dq0`` (rad/s); PD gains ``kp`` (Nm/rad), ``kd``
     (Nm s/rad) of eq. (9); ``hand``: Franka Hand mounted; ``payload`` or None; ``limits``;
     ``halt_on_reflex``: stop at the first reflex, as the real robot does."""
@@ -127,7 +120,7 @@ class RobotSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class TermSpec(_Value):
+class TermSpec(ByValue):
     """One ERG term (its NF part and DSM part). ``kappa``: DSM gain κ; ``delta``, ``zeta``
     (rad): static margin δ and influence distance ζ (joint range only); ``e_term`` (J): the
     terminal energy E_term, eq. (41).
@@ -143,7 +136,7 @@ class TermSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class PredictionSpec(_Value):
+class PredictionSpec(ByValue):
     """The DSM's trajectory prediction, eqs. (31)-(32): ``steps`` samples ``dt`` (s) apart."""
 
     dt: float
@@ -151,7 +144,7 @@ class PredictionSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class ErgSpec(_Value):
+class ErgSpec(ByValue):
     """The governor, eq. (12). ``enabled`` false: q_v = q_r. ``update``: ``"safeguarded"`` or
     ``"literal"``; ``eta`` (rad): attraction smoothing, eq. (14); ``max_halvings``: bisection
     steps of the safeguarded update; ``safeguard_dt`` (s) or None; ``prediction``;
@@ -186,7 +179,7 @@ TERM_NAMES = ("terminal_energy", "torque", "joint_position", "joint_velocity", "
 
 
 @dataclass(frozen=True, eq=False)
-class JointStep(_Value):
+class JointStep(ByValue):
     """From time ``t`` (s) on, the reference is ``q`` (rad)."""
 
     t: float
@@ -194,7 +187,7 @@ class JointStep(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class ReferenceSpec(_Value):
+class ReferenceSpec(ByValue):
     """The reference q_r(t): piecewise constant joint steps (q0 until the first step), or an
     end-effector ``pose`` reference turned into q_r by IK (:mod:`ergsim.scenario.motion`)."""
 
@@ -203,7 +196,7 @@ class ReferenceSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class WallSpec(_Value):
+class WallSpec(ByValue):
     """The half-space c·p > d is forbidden: unit ``normal`` c pointing into it, offset ``d`` (m).
     ``delta``, ``zeta`` (m): static margin and influence distance; ``kappa``: DSM gain; ``eta``
     (m): repulsion smoothing; ``dsm``: whether the wall takes part in the DSM."""
@@ -219,7 +212,7 @@ class WallSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class SphereSpec(_Value):
+class SphereSpec(ByValue):
     """A ball of ``radius`` (m) about ``center`` (m); the rest as for :class:`WallSpec`."""
 
     name: str
@@ -233,7 +226,7 @@ class SphereSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class CylinderSpec(_Value):
+class CylinderSpec(ByValue):
     """A capsule of ``radius`` (m) about the segment ``p0``-``p1`` (m); the rest as for walls."""
 
     name: str
@@ -248,7 +241,7 @@ class CylinderSpec(_Value):
 
 
 @dataclass(frozen=True, eq=False)
-class ObstaclesSpec(_Value):
+class ObstaclesSpec(ByValue):
     """Static obstacles, by type."""
 
     walls: tuple[WallSpec, ...]
@@ -277,7 +270,7 @@ class Expectation:
 
 
 @dataclass(frozen=True, eq=False)
-class Scenario(_Value):
+class Scenario(ByValue):
     """A validated scenario.
 
     Attributes:
@@ -447,8 +440,6 @@ _TOP = {
 # What summary.json offers to `expect`
 # --------------------------------------------------------------------------------------------
 
-REFLEX_KINDS = ("torque", "joint_position", "joint_velocity", "ee_linear_velocity", "ee_angular_velocity")
-STATUSES = ("completed", "interrupted", "failed", "halted_by_reflex")
 RESERVED_NAMES = (
     "torque",
     "joint_position",
@@ -529,7 +520,7 @@ def build_scenario(
     values, resolved = read_mapping(report, (), document, _TOP)
     if values["name"] in (".", ".."):
         report.error(("name",), "must not be '.' or '..' (it names the output folder)")
-    _check_rates(report, values["rates"])
+    whole_multiple(report, ("rates", "erg"), values["rates"], "erg", "ERG")
     _check_robot(report, values["robot"])
     _check_erg(report, values["erg"])
     limits = values["robot"]["limits"] if ok(values["robot"]) else None
@@ -563,18 +554,6 @@ def build_scenario(
         resolved=resolved,
         warnings=tuple(in_file_order(report.warnings)),
     )
-
-
-def _check_rates(report: Report, rates: dict[str, Any]) -> None:
-    if not ok(rates) or not ok(rates["control"], rates["erg"]):
-        return
-    ratio = rates["control"] / rates["erg"]
-    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-        report.error(
-            ("rates", "erg"),
-            f"the control rate ({fmt(rates['control'])} Hz) must be a whole multiple of the ERG rate "
-            f"({fmt(rates['erg'])} Hz)",
-        )
 
 
 def _check_robot(report: Report, robot: dict[str, Any]) -> None:
@@ -717,43 +696,11 @@ def _read_expect(
     report: Report, path: KeyPath, expect: dict[str, Any], obstacle_names: tuple[str, ...]
 ) -> tuple[Expectation, ...]:
     """Flatten the expect mapping (nested or dotted keys) into checks, in file order."""
-    metrics = metric_paths(obstacle_names)
-    prefixes = sorted({m.rsplit(".", 1)[0] for m in metrics if "." in m})
-    found: dict[str, KeyPath] = {}
-    out: list[Expectation] = []
 
-    def walk(prefix: str, mapping: dict[str, Any], here: KeyPath) -> None:
-        for key, value in mapping.items():
-            where = (*here, key)
-            check = f"{prefix}.{key}" if prefix else str(key)
-            if check == "windows":
-                out.extend(_read_windows(report, where, value, obstacle_names))
-                continue
-            if check in metrics:
-                if check in found:
-                    report.error(where, f"check {check!r} is given twice (also at {format_key(found[check])})")
-                    continue
-                found[check] = where
-                expectation = _expectation(report, where, check, value)
-                if expectation is not None:
-                    out.append(expectation)
-            elif check in prefixes and isinstance(value, dict):
-                walk(check, value, where)
-            elif check in prefixes:
-                example = next(m for m in metrics if m.startswith(f"{check}.")).removeprefix(f"{check}.")
-                report.error(
-                    where, f"expected a mapping of checks under {check!r} (e.g. {{{example}: ...}}), got {show(value)}"
-                )
-            else:
-                if prefix:  # suggest among the names under the prefix
-                    names = [m.removeprefix(f"{prefix}.") for m in metrics if m.startswith(f"{prefix}.")]
-                    hint = suggest(str(key), names)
-                else:
-                    hint = suggest(check, [*metrics, *prefixes])
-                report.error(where, f"unknown check {check!r}{hint}")
+    def windows(where: KeyPath, value: object) -> list[Expectation]:
+        return _read_windows(report, where, value, obstacle_names)
 
-    walk("", expect, path)
-    return tuple(out)
+    return tuple(_read_checks(report, path, expect, metric_paths(obstacle_names), {"windows": windows}))
 
 
 def _read_windows(report: Report, here: KeyPath, windows: object, obstacle_names: tuple[str, ...]) -> list[Expectation]:
@@ -772,33 +719,86 @@ def _read_windows(report: Report, here: KeyPath, windows: object, obstacle_names
         bounds = {key: number(report, (*where, key), window.get(key)) for key in ("from", "to")}
         if BAD not in bounds.values() and not bounds["to"] > bounds["from"]:
             report.error((*where, "to"), f"must be after from ({fmt(bounds['from'])} s), got {fmt(bounds['to'])}")
-        checks = {key: value for key, value in window.items() if key not in ("from", "to")}
-        inner = _read_expect_paths(report, where, checks, metrics)
+        inner = _read_checks(report, where, window, metrics, {"from": None, "to": None}, noun="window check")
         out.extend(Expectation(f"windows.{i}.{e.check}", e.min, e.max, e.equals, e.any_of) for e in inner)
     return out
 
 
-def _read_expect_paths(
-    report: Report, here: KeyPath, checks: dict[str, Any], metrics: tuple[str, ...]
+_Special = Callable[[KeyPath, object], list[Expectation]]
+
+
+def _read_checks(
+    report: Report,
+    here: KeyPath,
+    checks: Mapping[str, Any],
+    metrics: tuple[str, ...],
+    special: Mapping[str, _Special | None],
+    noun: str = "check",
 ) -> list[Expectation]:
-    """Nested or dotted checks against an explicit list of metric paths."""
+    """The checks of ``checks`` (at ``here``), nested (``max_error: {qr_q: 0.1}``) or dotted
+    (``max_error.qr_q: 0.1``) paths into ``metrics``, in file order. A check given twice (in two
+    spellings) is an error. ``special``: keys of ``checks`` that are not checks, each read by
+    its function (``windows``) or, for None, by the caller (a window's ``from`` and ``to``)."""
     prefixes = sorted({m.rsplit(".", 1)[0] for m in metrics if "." in m})
+    found: dict[str, KeyPath] = {}
     out: list[Expectation] = []
 
-    def walk(prefix: str, mapping: dict[str, Any], where: KeyPath) -> None:
+    def walk(prefix: str, mapping: Mapping[str, Any], where: KeyPath) -> None:
         for key, value in mapping.items():
+            at = (*where, key)
             check = f"{prefix}.{key}" if prefix else str(key)
-            if check in metrics:
-                expectation = _expectation(report, (*where, key), check, value)
+            if not prefix and check in special:
+                read = special[check]
+                if read is not None:
+                    out.extend(read(at, value))
+            elif check in metrics:
+                if check in found:
+                    report.error(at, _given_twice(report, check, here, found[check], at))
+                    continue
+                found[check] = at
+                expectation = _expectation(report, at, check, value)
                 if expectation is not None:
                     out.append(expectation)
             elif check in prefixes and isinstance(value, dict):
-                walk(check, value, (*where, key))
+                walk(check, value, at)
+            elif check in prefixes:
+                example = next(m for m in metrics if m.startswith(f"{check}.")).removeprefix(f"{check}.")
+                report.error(
+                    at, f"expected a mapping of checks under {check!r} (e.g. {{{example}: ...}}), got {show(value)}"
+                )
             else:
-                report.error((*where, key), f"unknown window check {check!r}{suggest(check, [*metrics, 'from', 'to'])}")
+                if prefix:  # suggest among the names under the prefix
+                    names = [m.removeprefix(f"{prefix}.") for m in metrics if m.startswith(f"{prefix}.")]
+                    hint = suggest(str(key), names)
+                else:
+                    hint = suggest(check, [*metrics, *prefixes, *special])
+                report.error(at, f"unknown {noun} {check!r}{hint}")
 
     walk("", checks, here)
     return out
+
+
+def _given_twice(report: Report, check: str, root: KeyPath, first: KeyPath, second: KeyPath) -> str:
+    """The message for ``check`` given at ``first`` and again at ``second`` (both under ``root``),
+    showing both spellings: ``max_error.qr_q: ...`` and ``max_error: {qr_q: ...}``."""
+    file, line = report.where(first)
+    if file == OVERRIDE_FILE:
+        place = " in --set"
+    elif file is not None and file != report.where(second)[0]:
+        place = f" in {file}" if line is None else f" at {file}:{line}"
+    else:
+        place = "" if line is None else f" on line {line}"
+    again, before = _spelling(second[len(root) :]), _spelling(first[len(root) :])
+    return f"check {check!r} is given twice: as {again} and{place} as {before}"
+
+
+def _spelling(keys: KeyPath) -> str:
+    """How a check is written under its expect mapping: ``("max_error", "qr_q")`` ->
+    ``max_error: {qr_q: ...}``; ``("max_error.qr_q",)`` -> ``max_error.qr_q: ...``."""
+    text = "..."
+    for key in reversed(keys[1:]):
+        text = f"{{{key}: {text}}}"
+    return f"{keys[0]}: {text}"
 
 
 def _expectation(report: Report, here: KeyPath, check: str, value: object) -> Expectation | None:
@@ -864,8 +864,31 @@ def _windows(expect: dict[str, Any]) -> tuple[tuple[float, float], ...]:
 
 
 def _robot(v: dict[str, Any]) -> RobotSpec:
-    payload = None if v["payload"] is None else PayloadSpec(**v["payload"])
-    return RobotSpec(**{**v, "payload": payload, "limits": LimitsSpec(**v["limits"])})
+    return RobotSpec(**{**v, "payload": _payload(v["payload"]), "limits": LimitsSpec(**v["limits"])})
+
+
+def _payload(v: dict[str, Any] | None) -> PayloadSpec | None:
+    return None if v is None else PayloadSpec(**v)
+
+
+#: The keys of ``robot`` that say which Panda is built (:func:`ergsim.build.build_description`).
+_BODY = ("hand", "payload")
+
+
+def robot_body(robot: object, source: str) -> tuple[bool, PayloadSpec | None]:
+    """``hand`` and ``payload`` of the ``robot`` mapping of a resolved scenario (e.g. the one a
+    run log holds), read with the schema's fields and defaults (no hand; no payload unless one
+    is given, of mass 0 included) into what :attr:`RobotSpec.hand` and :attr:`RobotSpec.payload`
+    would be; the other keys are not read. Raises ScenarioError, citing ``source`` as the file,
+    if either is invalid."""
+    report = Report({(): (source, None)})
+    if not isinstance(robot, Mapping):
+        report.error(("robot",), f"expected a mapping, got {show(robot)}")
+        report.raise_if_errors()
+    given = {key: robot[key] for key in _BODY if key in robot}  # type: ignore[union-attr]
+    values, _ = read_mapping(report, ("robot",), given, {key: _ROBOT[key] for key in _BODY})
+    report.raise_if_errors()
+    return values["hand"], _payload(values["payload"])
 
 
 def _erg(v: dict[str, Any]) -> ErgSpec:

@@ -12,9 +12,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ergsim.log.schemas import REFLEX_KINDS as KINDS
 from ergsim.robot.limits import PandaLimits
 
-KINDS = ("torque", "joint_position", "joint_velocity", "ee_linear_velocity", "ee_angular_velocity")
 UNITS = {
     "torque": "Nm",
     "joint_position": "rad",

@@ -717,3 +717,20 @@ def test_resampled(keyframed: MarkerTrace) -> None:
 def test_position_rejects_nan_time(keyframed: MarkerTrace) -> None:
     with pytest.raises(ParameterError, match="t"):
         keyframed.position(NAN)
+
+
+@pytest.mark.parametrize(
+    ("rate", "message"),
+    [
+        (0.0, "rate: must be > 0, got 0.0"),
+        (-10, "rate: must be > 0, got -10.0"),
+        (math.inf, "rate: must be finite, got inf"),
+        (NAN, "rate: must be finite, got nan"),
+        ("fast", "rate: expected a number, got 'fast'"),
+        (True, "rate: expected a number, got True"),
+    ],
+)
+def test_resampled_names_a_bad_rate(keyframed: MarkerTrace, rate, message: str) -> None:
+    with pytest.raises(ParameterError) as info:
+        keyframed.resampled(rate)
+    assert str(info.value) == message

@@ -32,6 +32,7 @@ from ergsim.log.schemas import (
 )
 from tests.log.foxglove_subset import foxglove_parse_problems, type_lists_or_nulls
 from tests.log.helpers import CHAIN, OBSTACLES, PERCEIVED, SCENE_OBSTACLES, TERMS
+from tests.paths import CONFIGS
 
 NAMED_ERG_STATE = erg_state_schema(TERMS)
 NAMED_CLEARANCE = clearance_schema(OBSTACLES, PERCEIVED)
@@ -489,3 +490,21 @@ def test_scene_and_tf_schemas_reject_typos_and_bad_values() -> None:
 def test_schema_bytes_is_utf8_json_of_the_dict() -> None:
     for _, schema in CHANNELS.values():
         assert json.loads(schemas.schema_bytes(schema).decode("utf-8")) == schema
+
+
+def test_one_list_of_reflex_kinds_and_of_compute_parts(tmp_path) -> None:
+    """The reflex monitor raises the kinds ``expect: reflexes`` accepts; Fig. 14 and ``ergsim
+    bench`` split a tick into the logged parts without the overlapping ``dsm``."""
+    from ergsim.robot import PandaLimits
+    from ergsim.scenario import load_scenario
+    from ergsim.sim import ReflexMonitor, reflexes
+
+    assert reflexes.KINDS is schemas.REFLEX_KINDS
+    assert tuple(ReflexMonitor(PandaLimits()).max_violation) == schemas.REFLEX_KINDS
+    kinds = ", ".join(schemas.REFLEX_KINDS)
+    path = tmp_path / "s.yaml"
+    expect = f"expect: {{reflexes: {{any_of: [{kinds}]}}}}\n"
+    path.write_text(f"name: s\nduration: 1\ninclude: {CONFIGS / 'erg_paper.yaml'}\n{expect}")
+    assert load_scenario(path).expect[0].any_of == schemas.REFLEX_KINDS
+    assert schemas.COMPUTE_BREAKDOWN == ("nf", "prediction", "margins", "safeguard", "total")
+    assert set(schemas.COMPUTE_BREAKDOWN) == set(COMPUTE_PARTS) - {"dsm"}

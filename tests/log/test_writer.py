@@ -13,9 +13,10 @@ from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
 from ergsim.errors import ParameterError
-from ergsim.log import CHANNELS, CHUNK_SIZE, LogError, RunLog, partial_path, read_log
+from ergsim.log import CHANNELS, CHUNK_SIZE, STATUSES, LogError, RunLog, partial_path, read_log, schemas
 from ergsim.log.scene import frame_transforms
-from ergsim.log.schemas import COMPUTE_PARTS, LIMIT_NAMES, channels
+from ergsim.log.schemas import COMPUTE_PARTS, LIMIT_NAMES, MAX_TIME, channels, time_stamp
+from ergsim.scenario import ScenarioError, load_scenario
 from tests.log.foxglove_subset import foxglove_parse_problems, type_lists_or_nulls
 from tests.log.helpers import (
     NAMES,
@@ -27,6 +28,7 @@ from tests.log.helpers import (
     VERSIONS,
     write_sample,
 )
+from tests.paths import CONFIGS
 
 TOPICS = ("/robot/joint_state", "/erg/state", "/constraints/clearance", "/events", "/scene", "/tf")
 SCHEMA_NAMES = {
@@ -415,3 +417,47 @@ def test_no_source_file_no_attachment(tmp_path) -> None:
     contents = read_log(log.close("completed"))
     assert contents.attachments == {} and contents.metadata["scenario"] == {"name": "x", "yaml": "name: x\n"}
     assert contents.messages == {topic: [] for topic in TOPICS}
+
+
+# -- one time stamp for every channel ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("t", [0.0, 0.001, 0.1234567891, 1.5, 12345.0000000004])
+def test_writer_and_scene_builders_stamp_time_alike(new_log, t) -> None:
+    """The writer's log time and Foxglove stamp and the /tf and /scene builders' stamps are one
+    function's (rounded to the ns), and all refuse the same times."""
+    t_out, ns, stamp = time_stamp(t)
+    assert t_out == t and ns == round(t * 1e9) and stamp == {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+    log = new_log()
+    zeros = np.zeros(7)
+    log.joint_state(t, zeros, zeros, zeros, zeros)
+    message = frame_transforms(t, [("a", np.eye(4))])
+    assert message["transforms"][0]["timestamp"] == stamp
+    log.transforms(t, message)
+    path = log.close("completed")
+    assert read_log(path).messages["/robot/joint_state"][0]["timestamp"] == stamp
+    with path.open("rb") as f:
+        assert {m.log_time for _, _, m in make_reader(f).iter_messages()} == {ns}
+
+
+@pytest.mark.parametrize("t", [-1e-9, math.nan, math.inf, MAX_TIME])
+def test_times_outside_the_log_are_refused_alike(new_log, t) -> None:
+    message = "^t: simulation time must be finite and >= 0 s"
+    with pytest.raises(ParameterError, match=message):
+        time_stamp(t)
+    with pytest.raises(ParameterError, match=message):
+        frame_transforms(t, [])
+    with pytest.raises(ParameterError, match=message):
+        new_log().joint_state(t, np.zeros(7), np.zeros(7), np.zeros(7), np.zeros(7))
+
+
+def test_statuses_are_the_schemas_and_the_scenarios(tmp_path) -> None:
+    """One list of run statuses: what the writer accepts is what ``expect: status`` accepts."""
+    assert STATUSES is schemas.STATUSES
+    for status in STATUSES:
+        path = tmp_path / f"{status}.yaml"
+        path.write_text(f"name: s\nduration: 1\ninclude: {CONFIGS / 'erg_paper.yaml'}\nexpect: {{status: {status}}}\n")
+        assert load_scenario(path).expect[0].equals == status
+    path.write_text(f"name: s\nduration: 1\ninclude: {CONFIGS / 'erg_paper.yaml'}\nexpect: {{status: done}}\n")
+    with pytest.raises(ScenarioError, match=f"must be one of {', '.join(STATUSES)}, got 'done'"):
+        load_scenario(path)

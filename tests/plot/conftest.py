@@ -8,6 +8,8 @@
   too coarse a step, so reflexes fire while /erg/state is logged (DESIGN.md, numerical points).
 - ``truncated``: the first 60 % of ``nodsm``'s bytes, cut before its Δ first reaches 0 (with the
   wall in the DSM, the clearance terminal set holds Δ at 0 earlier).
+
+``human_run``: Exp. 5 cut to 0.3 s with a static sphere and cylinder added (perceived obstacles).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import pytest
 from ergsim.log import RunLogContents, read_log
 from ergsim.run import run_scenario
 from ergsim.scenario import load_scenario
-from tests.paths import CONFIGS
+from tests.paths import CONFIGS, SCENARIOS
 
 SCENARIO = f"""\
 name: plot_wall
@@ -72,3 +74,23 @@ def runs(tmp_path_factory) -> Runs:
     cut.write_bytes(data[: int(0.6 * len(data))])
     made["truncated"] = Run(cut, read_log(cut))
     return Runs(**made)
+
+
+HUMAN_OVERRIDES = [
+    "duration=0.3",
+    "name=plot_human",
+    "obstacles.spheres=[{name: ball, center: [0.3, 0.5, 0.5], radius: 0.1, delta: 0.01, zeta: 0.4, kappa: 150}]",
+    "obstacles.cylinders=[{name: post, p0: [0.5, -0.4, 0.0], p1: [0.5, -0.4, 0.8], radius: 0.05, delta: 0.01, "
+    "zeta: 0.3, kappa: 150}]",
+]
+
+
+@pytest.fixture(scope="session")
+def human_run(tmp_path_factory) -> Run:
+    """Exp. 5 cut to 0.3 s, with a static sphere ``ball`` and cylinder ``post`` added: the person's
+    head (a sphere) and arms (cylinders) are perceived obstacles (10 ms latency, noise, dropouts)."""
+    directory = tmp_path_factory.mktemp("plot_human")
+    scenario = load_scenario(SCENARIOS / "exp5_human_static_reference.yaml", HUMAN_OVERRIDES)
+    result = run_scenario(scenario, directory)
+    assert result.status == "completed"
+    return Run(result.log, read_log(result.log))

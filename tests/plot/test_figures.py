@@ -14,11 +14,17 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.colors import to_hex
+from matplotlib.container import BarContainer
 from matplotlib.figure import Figure
 
+from ergsim.build import build_world
+from ergsim.log import LogError, RunLog, read_log
 from ergsim.plot import FIGURES, NothingToPlot, prepare
 from ergsim.plot.figures import clearances, compute_time, dsm, end_effector, joint_references, reference_errors
 from ergsim.robot import PandaDescription, Payload, RobotModel
+from ergsim.run import run_scenario
+from ergsim.scenario import load_scenario
+from tests.runs import short_scenario
 
 UNIT = re.compile(r"\(.+\)")
 TIME_FIGURES = ("joint_references", "reference_errors", "dsm", "end_effector", "clearances")
@@ -182,6 +188,51 @@ def test_end_effector_is_forward_kinematics_of_the_log(runs):
     assert [ax.get_ylabel() for ax in (x_ax, y_ax, z_ax)] == ["$p_{e,x}$ (m)", "$p_{e,y}$ (m)", "$p_{e,z}$ (m)"]
 
 
+def test_a_run_without_a_hand_plots_with_the_run_s_robot(tmp_path):
+    """The logged robot is built as the run built it: no hand, and a payload of mass 0 kept."""
+    scenario = load_scenario(short_scenario(tmp_path), ["duration=0.15", "robot.payload.mass=0"])
+    assert scenario.robot.hand is False and scenario.robot.payload.mass == 0.0
+    result = run_scenario(scenario, tmp_path / "out")
+    data = prepare([read_log(result.log)])[0]
+    run = build_world(scenario).description
+    assert data.description.urdf == run.urdf  # the same links, joints and inertias
+    assert data.description.hand is run.hand is False and data.description.ee_frame == run.ee_frame == "panda_link8"
+    assert data.description.payload.mass == run.payload.mass == 0.0
+    np.testing.assert_array_equal(data.description.payload.com, run.payload.com)
+    robot = RobotModel(run)
+    line = one_line(data_axes(end_effector([data]))[2], "p_e:z")
+    expected = [robot.joint_points(q)[-1][2] for q in q_nearest(data.contents, np.asarray(line.get_xdata()))]
+    np.testing.assert_allclose(line.get_ydata(), expected, atol=1e-12)
+
+
+def logged_robot(tmp_path, robot_yaml: str):
+    """RunData of a log whose scenario's ``robot:`` block is ``robot_yaml`` (one joint state)."""
+    path = tmp_path / "robot.mcap"
+    log = RunLog(path, "robot", f"name: robot\nrobot:\n{robot_yaml}", None, {"ergsim": "test"})
+    log.joint_state(0.0, np.zeros(7), np.zeros(7), np.zeros(7), np.zeros(7))
+    log.close("completed")
+    return prepare([read_log(path)])[0]
+
+
+def test_the_logged_robot_takes_the_schema_s_defaults(tmp_path):
+    """A hand or payload the logged scenario leaves out is the scenario schema's default (no hand,
+    no payload); bad values are a LogError naming the log and the key."""
+    bare = logged_robot(tmp_path, "  q0: [0, 0, 0, -1, 0, 1, 0]\n")
+    assert bare.description.hand is False and bare.description.payload is None
+    assert bare.description.urdf == PandaDescription(hand=False).urdf
+    held = logged_robot(tmp_path, "  hand: true\n  payload: {mass: 1.5}\n")
+    assert held.description.hand is True and held.description.ee_frame == "panda_hand_tcp"
+    assert held.description.payload.mass == 1.5
+    np.testing.assert_array_equal(held.description.payload.com, [0.0, 0.0, 0.0])
+    bad = logged_robot(tmp_path, "  hand: 1\n  payload: {mass: -2}\n")
+    with pytest.raises(LogError) as info:
+        end_effector([bad])  # the figure that needs the robot
+    assert str(info.value).splitlines() == [
+        f"{tmp_path / 'robot.mcap'} (scenario metadata): robot.hand: expected true or false, got 1",
+        f"{tmp_path / 'robot.mcap'} (scenario metadata): robot.payload.mass: must be >= 0, got -2",
+    ]
+
+
 def test_clearances_plot_the_wall_and_the_limits(runs):
     contents = runs.wall.contents
     axes = data_axes(clearances([contents]))
@@ -204,6 +255,45 @@ def test_clearances_plot_the_wall_and_the_limits(runs):
         assert set(boundary.get_ydata()) == {0.0}
 
 
+def test_clearances_of_spheres_cylinders_and_perceived_obstacles(human_run):
+    """Static sphere and cylinder, and the person's head (sphere) and arms (cylinders) as perceived:
+    each obstacle's axis plots the log's true (segment), mesh and, for the person, perceived clearance."""
+    contents = human_run.contents
+    axes = data_axes(clearances([contents]))
+    by_title = {ax.get_title(loc="left"): ax for ax in axes}
+    people = ["operator_head", "operator_upper_arm", "operator_lower_arm"]
+    assert list(by_title)[:5] == ["ball", "post", *people]
+    for name in ["ball", "post", *people]:
+        ax = by_title[name]
+        t, clearance = contents.series("/constraints/clearance", f"obstacles.{name}.clearance")
+        _, mesh = contents.series("/constraints/clearance", f"obstacles.{name}.mesh_clearance")
+        line = one_line(ax, f"clearance:{name}")
+        np.testing.assert_array_equal(line.get_xdata(), t)
+        np.testing.assert_array_equal(line.get_ydata(), clearance)
+        np.testing.assert_array_equal(one_line(ax, f"mesh_clearance:{name}").get_ydata(), mesh)
+        if name in people:
+            _, perceived = contents.series("/constraints/clearance", f"obstacles.{name}.perceived_clearance")
+            assert np.isfinite(perceived).all() and not np.array_equal(perceived, clearance)  # noise and latency
+            line = one_line(ax, f"perceived_clearance:{name}")
+            np.testing.assert_array_equal(line.get_xdata(), t)
+            np.testing.assert_array_equal(line.get_ydata(), perceived)
+            assert line.get_linestyle() not in (one_line(ax, f"clearance:{name}").get_linestyle(), "None")
+        else:
+            assert not lines(ax, f"perceived_clearance:{name}")  # a static obstacle is seen as it is
+    legend_texts = [text.get_text() for legend in clearances([contents]).legends for text in legend.get_texts()]
+    assert "perceived clearance (what the ERG sees)" in legend_texts
+
+
+def bar_and_error(ax: Axes, gid: str) -> tuple[float, float, float]:
+    """(height, lower end, upper end) of the one bar ``gid`` and its error bar."""
+    (container,) = [c for c in ax.containers if isinstance(c, BarContainer) and c.patches[0].get_gid() == gid]
+    (bar,) = container.patches
+    (segment,) = container.errorbar.lines[2][0].get_segments()
+    (x_low, low), (x_high, high) = segment
+    assert x_low == x_high == pytest.approx(bar.get_x() + bar.get_width() / 2)
+    return bar.get_height(), low, high
+
+
 def test_compute_time_bars_are_mean_and_histogram_is_percent(runs):
     contents = runs.wall.contents
     bars_ax, hist_ax = data_axes(compute_time([contents]))
@@ -211,6 +301,10 @@ def test_compute_time_bars_are_mean_and_histogram_is_percent(runs):
         _, values = contents.series("/erg/state", f"compute_ms.{part}")
         (bar,) = [p for p in bars_ax.patches if p.get_gid() == f"mean:{part}"]
         assert bar.get_height() == pytest.approx(values.mean())
+        # the error bar: mean ± std (population std of the log's ticks), cut at 0 below
+        height, low, high = bar_and_error(bars_ax, f"mean:{part}")
+        assert high - height == pytest.approx(values.std())
+        assert low == pytest.approx(max(values.mean() - values.std(), 0.0), abs=1e-12)
     assert [t.get_text() for t in bars_ax.get_xticklabels()] == ["NF", "prediction", "margins", "safeguard", "total"]
     assert bars_ax.get_ylabel() == "compute time (ms)"
     assert hist_ax.get_xlabel().endswith("(ms)")

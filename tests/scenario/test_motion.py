@@ -2,7 +2,9 @@
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
+from ergsim.cli import main
 from ergsim.human import keyframe_trace, write_csv_trace
 from ergsim.scenario import ScenarioError, load_scenario
 from tests.paths import CONFIGS, SCENARIOS
@@ -126,6 +128,64 @@ humans:
     assert "marker 'hat' is not in the trace" in problem.message
 
 
+def validate(path):
+    """``ergsim validate path`` (the real command): (exit code, stderr lines)."""
+    result = CliRunner().invoke(main, ["validate", str(path)], catch_exceptions=False)
+    return result.exit_code, result.stderr.splitlines()
+
+
+def one_human(tmp_path, part_line: str):
+    """A scenario with one person whose only body part is ``part_line``, on line 7."""
+    person_csv(tmp_path)
+    text = f"""\
+name: human
+duration: 1
+include: {CONFIGS}/erg_paper.yaml
+humans:
+  - name: op
+    trace: {{csv: person.csv}}
+    {part_line}
+"""
+    return write(tmp_path, "human.yaml", text)
+
+
+@pytest.mark.parametrize(
+    ("part_line", "key", "first"),
+    [
+        ("upper_arm: {shoulder: shoulder, elbow: shoulder}", "humans[0].upper_arm.elbow", "shoulder"),
+        ("lower_arm: {elbow: elbow, forearm: elbow, wrist_shift: 0.1}", "humans[0].lower_arm.forearm", "elbow"),
+    ],
+)
+def test_a_part_on_one_marker_twice_is_bad_input_for_validate(tmp_path, part_line, key, first):
+    """The run would refuse the body part; validate says so, with file, line and key."""
+    path = one_human(tmp_path, part_line)
+    code, errors = validate(path)
+    assert code == 2
+    assert errors == [
+        f"error: {path}:7: {key}: must differ from the {first} marker ({first!r}): the cylinder runs from one "
+        "to the other"
+    ]
+
+
+def test_a_bad_only_part_is_not_also_a_missing_part(tmp_path):
+    path = one_human(tmp_path, "head: {marker: cap, zeta: 0.005}")
+    code, errors = validate(path)
+    assert code == 2
+    assert errors == [f"error: {path}:7: humans[0].head.zeta: must exceed delta (0.01 m), got 0.005"]
+    # a part that is not even a mapping is still a part given
+    path = one_human(tmp_path, "head: 5")
+    assert validate(path) == (2, [f"error: {path}:7: humans[0].head: expected a mapping, got 5"])
+    # and a person without any part is told to give one
+    problem = problem_at(problems_of(one_human(tmp_path, "")), "humans[0]")
+    assert problem.message == "give at least one body part: head, upper_arm or lower_arm"
+
+
+def test_a_bad_marker_name_is_reported_once(tmp_path):
+    """A marker that is not a string is a type error, not also a marker missing from the trace."""
+    path = one_human(tmp_path, "head: {marker: 3}")
+    assert validate(path) == (2, [f"error: {path}:7: humans[0].head.marker: expected a string, got 3"])
+
+
 def test_perception_checks(tmp_path):
     person_csv(tmp_path)
     path = scenario_with_human(
@@ -204,6 +264,51 @@ def test_windows(tmp_path):
     problems = problems_of(write(tmp_path, "w.yaml", bad))
     assert "must be after from" in problem_at(problems, "expect.windows[0].to").message
     assert "unknown window check 'max_speed'" in problem_at(problems, "expect.windows[0].max_speed").message
+
+
+def window_scenario(directory, windows: str):
+    """A scenario whose ``expect: windows:`` list is ``windows`` (indented by 4), from line 6."""
+    text = f"name: w\nduration: 2\ninclude: {CONFIGS}/erg_paper.yaml\nexpect:\n  windows:\n{windows}"
+    return write(directory, "w.yaml", text)
+
+
+def test_a_window_check_given_twice_is_bad_input(tmp_path):
+    """Inside a window as at the top level: one check in two spellings is an error naming both."""
+    path = window_scenario(
+        tmp_path,
+        """\
+    - from: 0.5
+      to: 1.0
+      max_error: {qr_q: 0.1}
+      max_error.qr_q: 0.2
+      max_eror: {qr_q: 0.3}
+""",
+    )
+    code, errors = validate(path)
+    assert code == 2
+    assert errors == [
+        f"error: {path}:9: expect.windows[0].max_error.qr_q: check 'max_error.qr_q' is given twice: "
+        "as max_error.qr_q: ... and on line 8 as max_error: {qr_q: ...}",
+        f"error: {path}:10: expect.windows[0].max_eror: unknown window check 'max_eror'; did you mean 'max_error', "
+        "'max_error.qr_q' or 'max_error.qr_qv'?",
+    ]
+
+
+def test_window_checks_are_read_as_the_top_level_ones(tmp_path):
+    path = window_scenario(tmp_path, "    - {from: 0.5, to: 1.0, max_error: 0.1}\n")
+    assert validate(path) == (
+        2,
+        [
+            f"error: {path}:6: expect.windows[0].max_error: expected a mapping of checks under 'max_error' "
+            "(e.g. {qr_q: ...}), got 0.1"
+        ],
+    )
+    two = "    - {from: 0.5, to: 1.0, max_error: {qr_q: 0.1}}\n    - {from: 1.0, to: 1.5, max_error.qr_q: 0.2}\n"
+    scenario = load_scenario(window_scenario(tmp_path, two))  # two windows may check the same metric
+    assert [(e.check, e.max) for e in scenario.expect] == [
+        ("windows.0.max_error.qr_q", 0.1),
+        ("windows.1.max_error.qr_q", 0.2),
+    ]
 
 
 def test_scenario_error_type(tmp_path):

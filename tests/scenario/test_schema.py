@@ -565,8 +565,31 @@ def test_bad_expectations(tmp_path: Path) -> None:
         "15: expect.status: must be one of completed, interrupted, failed, halted_by_reflex, got 'complete'",
         "16: expect.reflexes.any_of[1]: unknown reflex kind 'joint_pos'; did you mean 'joint_position' or "
         "'joint_velocity'?",
-        "17: expect.max_violation.wall: check 'max_violation.wall' is given twice (also at expect.max_violation.wall)",
+        "17: expect.max_violation.wall: check 'max_violation.wall' is given twice: as max_violation.wall: ... "
+        "and on line 11 as max_violation: {wall: ...}",
     ]
+
+
+def test_a_check_given_twice_names_where_each_spelling_is(tmp_path: Path) -> None:
+    """The other spelling may come from an include or from --set: the message says where."""
+    write(tmp_path, "checks.yaml", "expect:\n  max_error: {qr_q: 0.1}\n")
+    path = write(
+        tmp_path,
+        "s.yaml",
+        f"name: t\nduration: 5\ninclude: [{PAPER_CONFIG}, checks.yaml]\nexpect:\n  max_error.qr_q: 0.2\n",
+    )
+    (problem,) = problems_of(path)
+    assert (problem.file, problem.line, problem.key) == (str(path), 5, "expect.max_error.qr_q")
+    assert problem.message == (
+        f"check 'max_error.qr_q' is given twice: as max_error.qr_q: ... and at {tmp_path / 'checks.yaml'}:2 "
+        "as max_error: {qr_q: ...}"
+    )
+    path = scenario_file(tmp_path, "expect:\n  max_error.qr_q: 0.2\n")
+    (problem,) = problems_of(path, ["expect.max_error.qr_q=0.1"])  # --set spells it nested
+    assert (problem.file, problem.key) == ("--set", "expect.max_error.qr_q")
+    assert problem.message == (
+        f"check 'max_error.qr_q' is given twice: as max_error: {{qr_q: ...}} and at {path}:5 as max_error.qr_q: ..."
+    )
 
 
 def test_expect_must_be_a_mapping(tmp_path: Path) -> None:
