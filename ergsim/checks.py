@@ -77,3 +77,26 @@ def unit_vector(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
     if norm < 1e-9:
         raise ParameterError(name, "must be a non-zero 3-vector")
     return array / norm
+
+
+def inertia_tensor(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
+    """A rigid body's 3×3 rotational inertia (kg m²) from 3 principal moments (ixx, iyy, izz)
+    or 6 values (ixx, iyy, izz, ixy, ixz, iyz); physically valid: positive semi-definite and
+    with principal moments a ≤ b ≤ c meeting the triangle inequality a + b ≥ c."""
+    entries = vector(name, value)
+    if entries.shape[0] == 3:
+        ixx, iyy, izz = entries
+        ixy = ixz = iyz = 0.0
+    elif entries.shape[0] == 6:
+        ixx, iyy, izz, ixy, ixz, iyz = entries
+    else:
+        raise ParameterError(name, f"expected 3 or 6 values, got {entries.shape[0]}")
+    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    principal = np.linalg.eigvalsh(tensor)
+    tol = 1e-12
+    if principal[0] < -tol:
+        raise ParameterError(name, f"must be positive semi-definite, principal moments {principal}")
+    a, b, c = principal
+    if a + b < c - tol:
+        raise ParameterError(name, f"violates the triangle inequality, principal moments {principal}")
+    return tensor

@@ -20,7 +20,6 @@ from pathlib import Path
 import numpy as np
 
 from ergsim import checks
-from ergsim.errors import ParameterError
 
 FLANGE_FRAME = "panda_link8"
 HAND_TCP_FRAME = "panda_hand_tcp"
@@ -54,33 +53,13 @@ class Payload:
     def __post_init__(self) -> None:
         object.__setattr__(self, "mass", checks.nonnegative("payload.mass", self.mass))
         object.__setattr__(self, "com", checks.vector("payload.com", self.com, 3))
-        object.__setattr__(self, "inertia", _inertia_matrix(self.inertia))
+        object.__setattr__(
+            self, "inertia", None if self.inertia is None else checks.inertia_tensor("payload.inertia", self.inertia)
+        )
 
     def inertia_tensor(self) -> np.ndarray:
         """The 3×3 inertia tensor about the centre of mass (zeros for a point mass)."""
         return np.zeros((3, 3)) if self.inertia is None else self.inertia.copy()
-
-
-def _inertia_matrix(value: np.ndarray | list | None) -> np.ndarray | None:
-    if value is None:
-        return None
-    entries = checks.vector("payload.inertia", value)
-    if entries.shape[0] == 3:
-        ixx, iyy, izz = entries
-        ixy = ixz = iyz = 0.0
-    elif entries.shape[0] == 6:
-        ixx, iyy, izz, ixy, ixz, iyz = entries
-    else:
-        raise ParameterError("payload.inertia", f"expected 3 or 6 values, got {entries.shape[0]}")
-    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    principal = np.linalg.eigvalsh(tensor)
-    tol = 1e-12
-    if principal[0] < -tol:
-        raise ParameterError("payload.inertia", f"must be positive semi-definite, principal moments {principal}")
-    a, b, c = principal
-    if a + b < c - tol:
-        raise ParameterError("payload.inertia", f"violates the triangle inequality, principal moments {principal}")
-    return tensor
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ergsim import checks
+from ergsim.errors import ParameterError
 from ergsim.log.schemas import REFLEX_KINDS, STATUSES
 from ergsim.scenario.errors import (
     OVERRIDE_FILE,
@@ -82,8 +84,9 @@ class Rates(ByValue):
 @dataclass(frozen=True, eq=False)
 class PayloadSpec(ByValue):
     """A mass tied to the flange: ``mass`` (kg), ``com`` (m, flange frame ``panda_link8``),
-    ``inertia`` (kg m², about the COM, as given: 3 principal or 6 values ixx, ixy, ixz, iyy, iyz,
-    izz) or None for a point mass."""
+    ``inertia`` (kg m², about the COM in the flange frame, as given: 3 values ixx, iyy, izz or 6
+    values ixx, iyy, izz, ixy, ixz, iyz, the order of :class:`ergsim.robot.Payload`) or None for
+    a point mass."""
 
     mass: float
     com: np.ndarray
@@ -557,7 +560,15 @@ def build_scenario(
 
 
 def _check_robot(report: Report, robot: dict[str, Any]) -> None:
-    if not ok(robot) or not ok(robot["limits"]):
+    if not ok(robot):
+        return
+    payload = robot["payload"]
+    if ok(payload) and ok(payload["inertia"]):
+        try:
+            checks.inertia_tensor("inertia", payload["inertia"])
+        except ParameterError as error:
+            report.error(("robot", "payload", "inertia"), error.reason)
+    if not ok(robot["limits"]):
         return
     limits = robot["limits"]
     if not ok(limits["q_min"], limits["q_max"]):

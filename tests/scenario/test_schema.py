@@ -95,9 +95,10 @@ def test_defaults(tmp_path: Path) -> None:
 def test_payload_null_and_inertia(tmp_path: Path) -> None:
     s = load_scenario(scenario_file(tmp_path, "robot: {payload: null}\n"))
     assert s.robot.payload is None
-    s = load_scenario(scenario_file(tmp_path, "robot: {payload: {mass: 0.7, inertia: [1, 0, 0, 2, 0, 3]}}\n"))
+    # 6 values: ixx, iyy, izz, ixy, ixz, iyz (Payload's order), a physically valid tensor.
+    s = load_scenario(scenario_file(tmp_path, "robot: {payload: {mass: 0.7, inertia: [1, 2, 3, 0.1, 0, 0]}}\n"))
     assert s.robot.payload is not None and s.robot.payload.inertia is not None
-    np.testing.assert_array_equal(s.robot.payload.inertia, [1, 0, 0, 2, 0, 3])
+    np.testing.assert_array_equal(s.robot.payload.inertia, [1, 2, 3, 0.1, 0, 0])
     s = load_scenario(scenario_file(tmp_path, "robot: {payload: {mass: 0.7, inertia: [1, 2, 3]}}\n"))
     assert s.robot.payload is not None and s.robot.payload.inertia is not None and len(s.robot.payload.inertia) == 3
     (line,) = lines_of(scenario_file(tmp_path, "robot: {payload: {mass: 0.7, inertia: [1, 2, 3, 4]}}\n"))
@@ -195,6 +196,14 @@ BAD_VALUES = {
     "zero gain": ("erg: {torque: {kappa: 0}}\n", ["4: erg.torque.kappa: must be > 0, got 0"]),
     "negative rate": ("rates: {perception: -100}\n", ["4: rates.perception: must be > 0, got -100"]),
     "negative mass": ("robot: {payload: {mass: -2.5}}\n", ["4: robot.payload.mass: must be >= 0, got -2.5"]),
+    "unphysical inertia": (
+        "robot: {payload: {mass: 1.0, inertia: [1, 1, 5]}}\n",
+        ["4: robot.payload.inertia: violates the triangle inequality, principal moments [1. 1. 5.]"],
+    ),
+    "indefinite inertia": (
+        "robot: {payload: {mass: 1.0, inertia: [1, 1, 1, 2, 0, 0]}}\n",
+        ["4: robot.payload.inertia: must be positive semi-definite, principal moments [-1.  1.  3.]"],
+    ),
     "negative limit": (
         "robot:\n  limits:\n    dq_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, -2.61]\n",
         ["6: robot.limits.dq_max[6]: must be > 0, got -2.61 (joint 7)"],
