@@ -100,3 +100,14 @@ def inertia_tensor(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray
     if a + b < c - tol:
         raise ParameterError(name, f"violates the triangle inequality, principal moments {principal}")
     return tensor
+
+
+def ticks_per(fast_rate: float, slow_rate: float) -> int | None:
+    """n if ``fast_rate`` is a whole multiple n ≥ 1 of ``slow_rate`` (Hz; to a relative 1e-9,
+    so 1000/300 is not but 1000/100.0000000001 is), else None: the slow part runs every n-th
+    tick of the fast one. The one test shared by the scenario check and the control loop."""
+    ratio = fast_rate / slow_rate
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        return None
+    return n

@@ -54,3 +54,42 @@ def test_parameter_error_is_value_error():
     assert isinstance(error, ValueError)
     assert error.quantity == "zeta"
     assert str(error) == "zeta: must exceed delta"
+
+
+@pytest.mark.parametrize(
+    ("fast", "slow", "expected"),
+    [
+        (1000.0, 100.0, 10),
+        (1000.0, 1000.0, 1),
+        (1000.0, 100.0000000001, 10),  # within the relative 1e-9
+        (1000.0, 1.0000000001, 1000),  # also within it (an absolute 1e-9 on the ratio would refuse)
+        (1000.0, 300.0, None),
+        (100.0, 1000.0, None),  # slower than the slow part
+        (1000.0, 100.01, None),
+    ],
+)
+def test_ticks_per(fast, slow, expected):
+    assert checks.ticks_per(fast, slow) == expected
+
+
+def test_the_scenario_check_and_the_loop_accept_the_same_rates(tmp_path):
+    """What `ergsim validate` accepts, the control loop runs (one test, checks.ticks_per)."""
+    from ergsim.build import build_world
+    from ergsim.run import simulate
+    from ergsim.scenario import ScenarioError, load_scenario
+    from tests.paths import CONFIGS
+
+    for erg_rate, accepted in ((1.0000000001, True), (300.0, False)):
+        path = tmp_path / "rates.yaml"
+        path.write_text(
+            f"include: {CONFIGS / 'erg_paper.yaml'}\nname: rates\nduration: 0.002\n"
+            f"rates: {{control: 1000, erg: {erg_rate!r}}}\n"
+        )
+        if not accepted:
+            with pytest.raises(ScenarioError, match="whole multiple"):
+                load_scenario(path)
+            continue
+        scenario = load_scenario(path)
+        assert build_world(scenario).governor is not None
+        summary = simulate(scenario)
+        assert summary["status"] == "completed", summary.get("error")

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ergsim import checks
 from ergsim.scenario.errors import KeyPath, Report
 
 
@@ -372,8 +373,7 @@ def whole_multiple(report: Report, path: KeyPath, rates: Any, slow: str, what: s
     the ``what`` rate (the loop runs that part every n-th control tick); silent if a rate is invalid."""
     if not ok(rates) or not ok(rates["control"], rates[slow]):
         return
-    ratio = rates["control"] / rates[slow]
-    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+    if checks.ticks_per(rates["control"], rates[slow]) is None:
         report.error(
             path,
             f"the control rate ({fmt(rates['control'])} Hz) must be a whole multiple of the {what} rate "

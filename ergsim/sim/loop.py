@@ -83,14 +83,14 @@ class ClosedLoop:
         self.halt_on_reflex = halt_on_reflex
         self.erg_every = 1
         if governor is not None:
-            ratio = governor.period / plant.dt
-            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            erg_every = checks.ticks_per(1.0 / plant.dt, 1.0 / governor.period)
+            if erg_every is None:
                 raise ParameterError(
                     "rates",
                     f"the control rate ({1 / plant.dt:g} Hz) must be a whole multiple of the ERG rate "
                     f"({1 / governor.period:g} Hz)",
                 )
-            self.erg_every = round(ratio)
+            self.erg_every = erg_every
         self.k = 0
         self.halted_by: Reflex | None = None
 
