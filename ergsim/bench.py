@@ -12,12 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ergsim.build import build_world
+from ergsim.build import build_world, plant_for
+from ergsim.log.schemas import COMPUTE_BREAKDOWN
+from ergsim.run import tick_stats
 from ergsim.scenario import Scenario
 from ergsim.sim.loop import ClosedLoop
-from ergsim.sim.plant import PyBulletPlant
 
-PARTS = ("nf", "prediction", "margins", "safeguard", "total")
+PARTS = COMPUTE_BREAKDOWN  # nf, prediction, margins, safeguard, total (ms per ERG tick)
 
 
 @dataclass
@@ -30,14 +31,9 @@ class BenchResult:
     sim_time: float = 0.0
     wall_time: float = 0.0
 
-    def stats(self, part: str) -> dict[str, float]:
-        values = self.ticks_ms[part]
-        return {
-            "mean": float(values.mean()),
-            "std": float(values.std()),
-            "p50": float(np.percentile(values, 50)),
-            "p99": float(np.percentile(values, 99)),
-        }
+    def stats(self, part: str) -> dict[str, float] | None:
+        """Mean, std, p50, p99 and max of ``part`` (ms); None if no ERG tick ran."""
+        return tick_stats(self.ticks_ms[part])
 
 
 class _Timings:
@@ -61,9 +57,7 @@ def bench_scenario(scenario: Scenario, duration: float | None = None) -> BenchRe
         raise ValueError(f"{scenario.name}: the ERG is disabled, nothing to time")
     timings = _Timings()
     sim_time = scenario.duration if duration is None else min(duration, scenario.duration)
-    with PyBulletPlant(
-        world.description, world.limits, world.control_period, scenario.robot.q0, scenario.robot.dq0
-    ) as plant:
+    with plant_for(scenario, world) as (plant, _):
         loop = ClosedLoop(plant, world.controller, world.reference, world.governor, environment=world.environment)
         start = time.perf_counter()
         loop.run(sim_time, (timings,))

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
+from ergsim import checks
 from ergsim.control import PDGravity
 from ergsim.erg import Governor
 from ergsim.erg.constraints import (
@@ -23,8 +25,10 @@ from ergsim.erg.constraints import (
     WallConstraint,
 )
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
-from ergsim.scenario import CylinderSpec, Scenario, SphereSpec, WallSpec
+from ergsim.scenario import CylinderSpec, PayloadSpec, Scenario, SphereSpec, WallSpec
 from ergsim.sim.environment import Environment
+from ergsim.sim.mesh_clearance import MeshClearance
+from ergsim.sim.plant import PyBulletPlant
 from ergsim.sim.reference import StepReference
 
 
@@ -63,12 +67,15 @@ def build_limits(scenario: Scenario) -> PandaLimits:
     )
 
 
-def build_description(scenario: Scenario) -> PandaDescription:
-    payload = scenario.robot.payload
+def panda_description(hand: bool, payload: PayloadSpec | None) -> PandaDescription:
+    """The Panda with or without the hand and with the scenario's ``payload`` (or none)."""
     return PandaDescription(
-        hand=scenario.robot.hand,
-        payload=None if payload is None else Payload(payload.mass, payload.com, payload.inertia),
+        hand=hand, payload=None if payload is None else Payload(payload.mass, payload.com, payload.inertia)
     )
+
+
+def build_description(scenario: Scenario) -> PandaDescription:
+    return panda_description(scenario.robot.hand, scenario.robot.payload)
 
 
 def build_obstacle(spec: WallSpec | SphereSpec | CylinderSpec) -> ObstacleConstraint:
@@ -129,7 +136,7 @@ def build_world(scenario: Scenario) -> World:
             limits.q_min,
             limits.q_max,
             scenario.robot.q0,
-            perception_every=round(scenario.rates.control / scenario.rates.perception),
+            perception_every=checks.ticks_per(scenario.rates.control, scenario.rates.perception),
             seed=scenario.seed,
         )
     if scenario.reference.pose is not None:
@@ -173,3 +180,21 @@ def build_world(scenario: Scenario) -> World:
         control_period,
         environment,
     )
+
+
+@contextlib.contextmanager
+def plant_for(
+    scenario: Scenario, world: World, mesh: bool = False
+) -> Iterator[tuple[PyBulletPlant, MeshClearance | None]]:
+    """The PyBullet plant of ``world`` at the scenario's initial state and, with ``mesh`` and
+    obstacles to measure, the :class:`MeshClearance` world of its true obstacles (else None).
+    Both are disconnected on leaving, also when their setup or the body raises."""
+    with PyBulletPlant(
+        world.description, world.limits, dt=world.control_period, q0=scenario.robot.q0, dq0=scenario.robot.dq0
+    ) as plant:
+        meshes = MeshClearance(world.description, world.true_obstacles) if mesh and world.true_obstacles else None
+        try:
+            yield plant, meshes
+        finally:
+            if meshes is not None:
+                meshes.close()

@@ -23,6 +23,7 @@ steady-state approximation when the reference is inadmissible), the fraction of 
 from __future__ import annotations
 
 import math
+import signal
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -225,6 +226,8 @@ def run_case(seed: int, terminal: str) -> dict:
         scenario = load_scenario(path)
     trajectory = _Trajectory()
     summary = simulate(scenario, observers=(trajectory,))
+    if "max_violation" not in summary:  # the run's metrics failed: a record without them
+        return {**_failed_record((seed, terminal), summary.get("error", "no metrics")), "status": summary["status"]}
     obstacle_names = [spec["name"] for spec in (*case.walls, *case.spheres, *case.cylinders)]
     violation = max(summary["max_violation"][name] for name in obstacle_names)
     limits = {
@@ -250,8 +253,40 @@ def run_case(seed: int, terminal: str) -> dict:
     }
 
 
+def _failed_record(job: tuple[int, str], error: str) -> dict:
+    """The result line of a run that gave no metrics."""
+    return {"seed": job[0], "terminal": job[1], "status": "failed", "error": error}
+
+
+#: In a pool worker: Ctrl-C was pressed, so the jobs still queued for it are skipped.
+_interrupted = False
+
+
+def _mark_interrupted(signum: int, frame: object) -> None:
+    global _interrupted
+    _interrupted = True
+
+
+def _worker_init() -> None:
+    """Pool workers get Ctrl-C with the whole process group: between runs it only marks the
+    worker interrupted (during a run, the run's own handler ends the run at a tick's end)."""
+    signal.signal(signal.SIGINT, _mark_interrupted)
+
+
 def _run_job(job: tuple[int, str]) -> dict:
-    return run_case(*job)
+    """:func:`run_case`, with an exception turned into a failed record so the campaign goes on.
+    A run stopped by Ctrl-C (status ``interrupted``) stops the campaign: KeyboardInterrupt."""
+    global _interrupted
+    if _interrupted:
+        raise KeyboardInterrupt
+    try:
+        result = run_case(*job)
+    except Exception as error:
+        return _failed_record(job, f"{type(error).__name__}: {error}")
+    if result["status"] == "interrupted":
+        _interrupted = True
+        raise KeyboardInterrupt
+    return result
 
 
 def jobs(seeds: Sequence[int], terminals: Sequence[str]) -> list[tuple[int, str]]:
@@ -261,8 +296,8 @@ def jobs(seeds: Sequence[int], terminals: Sequence[str]) -> list[tuple[int, str]
 def kept_results(lines: Sequence[str], wanted: Sequence[tuple[int, str]]) -> dict[tuple[int, str], dict]:
     """The finished runs among JSON ``lines`` (an interrupted campaign's) that ``wanted`` asks for.
 
-    Lines that do not parse (a write cut short) and runs without metrics (failed ones) are
-    dropped, so a resumed campaign runs them again.
+    Lines that do not parse (a write cut short), runs without metrics and runs that failed or
+    were interrupted are dropped, so a resumed campaign runs them again.
     """
     import json
 
@@ -274,7 +309,7 @@ def kept_results(lines: Sequence[str], wanted: Sequence[tuple[int, str]]) -> dic
             job = (int(result["seed"]), str(result["terminal"]))
         except (ValueError, KeyError, TypeError):
             continue
-        if job in wanted_set and "max_violation" in result:
+        if job in wanted_set and "max_violation" in result and result.get("status") not in ("failed", "interrupted"):
             kept[job] = result
     return kept
 
@@ -288,7 +323,8 @@ def run_campaign(
 ) -> list[dict]:
     """Run every (seed, terminal set) pair, ``workers`` at a time; results in job order.
 
-    Pairs already in ``done`` (a resumed campaign) are not run again.
+    Pairs already in ``done`` (a resumed campaign) are not run again. A run that raises, or a
+    worker that dies, gives a failed record (:func:`_run_job`); Ctrl-C raises KeyboardInterrupt.
     """
     results: dict[tuple[int, str], dict] = dict(done or {})
     order = jobs(seeds, terminals)
@@ -304,16 +340,20 @@ def run_campaign(
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_worker_init) as pool:
             futures = {pool.submit(_run_job, job): job for job in todo}
-            for future in as_completed(futures):
-                job = futures[future]
-                try:
-                    results[job] = future.result()
-                except Exception as error:  # a worker crashed: keep the campaign going, record it
-                    results[job] = {"seed": job[0], "terminal": job[1], "status": "failed", "error": repr(error)}
-                if on_result is not None:
-                    on_result(results[job])
+            try:
+                for future in as_completed(futures):
+                    job = futures[future]
+                    try:
+                        results[job] = future.result()
+                    except Exception as error:  # the worker process died (_run_job caught the rest)
+                        results[job] = _failed_record(job, f"{type(error).__name__}: {error}")
+                    if on_result is not None:
+                        on_result(results[job])
+            except BaseException:  # Ctrl-C: do not start the runs still queued
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
     return [results[job] for job in order]
 
 
@@ -348,6 +388,23 @@ def paired_time_cost(results: Sequence[dict], slower: str = "default", faster: s
     }
 
 
+def failures(results: Sequence[dict]) -> list[str]:
+    """Why a campaign fails (exit 1): one message per run with the default terminal set that
+    violated an obstacle by more than VIOLATION_TOLERANCE, and one per such run that did not
+    complete. Runs with the paper's set never fail a campaign (they are compared, not judged)."""
+    messages = []
+    for result in results:
+        if result["terminal"] != "default":
+            continue
+        violation = result.get("max_violation") or 0.0
+        if violation > VIOLATION_TOLERANCE:
+            messages.append(f"VIOLATION: seed {result['seed']} ({1e3 * violation:.2f} mm) with the default set")
+        if result.get("status") != "completed":
+            why = result.get("error") or "no error recorded"
+            messages.append(f"FAILED: seed {result['seed']} with the default set: {result.get('status')}: {why}")
+    return messages
+
+
 def table(results: Sequence[dict]) -> list[dict]:
     """Per terminal set: scenes, violations beyond VIOLATION_TOLERANCE, time to reach, Δ = 0."""
     rows = []
@@ -360,7 +417,7 @@ def table(results: Sequence[dict]) -> list[dict]:
                 "terminal": terminal,
                 "sets": "+".join(TERMINAL_SETS[terminal]),
                 "runs": len(runs),
-                "failed": sum(r["status"] != "completed" for r in results if r["terminal"] == terminal),
+                "failed": sum(r.get("status") != "completed" for r in results if r["terminal"] == terminal),
                 "violations": len(violations),
                 "worst_violation_mm": 1e3 * max((r["max_violation"] for r in runs), default=0.0),
                 "reached": len(reached),

@@ -51,6 +51,31 @@ def _load(paths: Sequence[Path], overrides: Sequence[str] = (), quiet: bool = Fa
     return scenarios
 
 
+def _check_outputs(scenarios: Sequence, output: Path, force: bool = False) -> None:
+    """Before anything runs: exit 2 (every problem printed) if two scenarios share a name, so
+    one output folder, or if an output folder may not be written. Writes nothing."""
+    from ergsim.run import OutputError, check_output
+
+    problems: list[str] = []
+    first_of: dict[str, Path] = {}
+    for scenario in scenarios:
+        folder = output / scenario.name
+        if scenario.name in first_of:
+            first = first_of[scenario.name]
+            clash = "is given twice" if first == scenario.source else f"is also the name of {first}"
+            problems.append(f"{scenario.source}: name: '{scenario.name}' {clash}; both runs would write {folder}")
+            continue
+        first_of[scenario.name] = scenario.source
+        try:
+            check_output(folder, force)
+        except OutputError as error:
+            problems.append(str(error))
+    for problem in problems:
+        click.echo(f"error: {problem}", err=True)
+    if problems:
+        sys.exit(EXIT_BAD_INPUT)
+
+
 class _Progress:
     """A progress bar over simulated time on an interactive stderr; nothing otherwise."""
 
@@ -83,15 +108,16 @@ def _report(result, quiet: bool, show_checks: bool) -> None:
     speed = f", {rtf:.2f}x real time" if rtf else ""
     click.echo(f"{result.scenario}: {summary['status']} ({summary['sim_time_s']:.3f} s simulated{speed})")
     if not quiet:
-        violated = {k: v for k, v in summary["max_violation"].items() if v > 0}
-        click.echo(f"  max violation: {_format_numbers(violated) if violated else 'none'}")
-        if summary["min_clearance"]:
-            click.echo(f"  min clearance (m): {_format_numbers(summary['min_clearance'])}")
-            click.echo(f"  min mesh clearance (m): {_format_numbers(summary['min_mesh_clearance'])}")
-        if summary.get("min_dsm") is not None:
-            click.echo(f"  min DSM: {summary['min_dsm']:.4g}, Δ = 0 for {100 * summary['dsm_zero_fraction']:.1f} %")
-        final = summary["final_error"]
-        click.echo(f"  final |q_r - q_v| = {final['qr_qv']:.4g} rad, |q_r - q| = {final['qr_q']:.4g} rad")
+        if "max_violation" in summary:  # not in the bare summary of a run whose metrics failed
+            violated = {k: v for k, v in summary["max_violation"].items() if v > 0}
+            click.echo(f"  max violation: {_format_numbers(violated) if violated else 'none'}")
+            if summary["min_clearance"]:
+                click.echo(f"  min clearance (m): {_format_numbers(summary['min_clearance'])}")
+                click.echo(f"  min mesh clearance (m): {_format_numbers(summary['min_mesh_clearance'])}")
+            if summary.get("min_dsm") is not None:
+                click.echo(f"  min DSM: {summary['min_dsm']:.4g}, Δ = 0 for {100 * summary['dsm_zero_fraction']:.1f} %")
+            final = summary["final_error"]
+            click.echo(f"  final |q_r - q_v| = {final['qr_qv']:.4g} rad, |q_r - q| = {final['qr_q']:.4g} rad")
         if summary["reflexes"]:
             kinds = sorted({r["kind"] for r in summary["reflexes"]})
             click.echo(f"  reflexes: {len(summary['reflexes'])} ({', '.join(kinds)})")
@@ -160,14 +186,22 @@ def run(
       ergsim run scenarios/exp3_wall_with_dsm.yaml --set erg.update=literal -o /tmp/runs --check
       ergsim run scenarios/exp5_human_static_reference.yaml --plot
     """
+    from ergsim.build import build_world
     from ergsim.run import OutputError, run_scenario
 
     loaded = _load(scenarios, overrides, quiet)
+    _check_outputs(loaded, output, force)
+    worlds = []
+    for scenario in loaded:  # every world before the first run: bad input stops before anything is written
+        try:
+            worlds.append(build_world(scenario))
+        except ErgsimError as error:
+            _fail(f"{scenario.source}: {error}")
     code = EXIT_OK
-    for scenario in loaded:
+    for scenario, world in zip(loaded, worlds, strict=True):
         progress = _Progress(scenario, enabled=not quiet)
         try:
-            result = run_scenario(scenario, output, progress=progress, force=force)
+            result = run_scenario(scenario, output, progress=progress, force=force, world=world)
         except OutputError as error:
             progress.close()
             _fail(str(error))
@@ -175,7 +209,7 @@ def run(
         _report(result, quiet, show_checks=check)
         if plot_figures:
             _plot_run(result, quiet)
-        if result.status == "interrupted":
+        if result.status == "interrupted" or result.stop_requested:
             click.echo("interrupted: log and summary finalised", err=True)
             sys.exit(EXIT_INTERRUPTED)
         if result.status == "failed" or (check and not result.passed):
@@ -259,19 +293,13 @@ def replay(directory: Path, jobs: int, output: Path):
     Example:
       ergsim replay scenarios -j 2
     """
-    from ergsim.run import OutputError, prepare_output
-
     if not directory.is_dir():
         _fail(f"{directory}: no such folder")
     files = sorted(directory.glob("*.yaml"))
     scenarios = [s for s in _load(files) if s.expect]
     if not scenarios:
         _fail(f"{directory}: no scenario with an expect: block")
-    for scenario in scenarios:
-        try:
-            prepare_output(output / scenario.name, scenario.name)
-        except OutputError as error:
-            _fail(str(error))
+    _check_outputs(scenarios, output)
     click.echo(f"replaying {len(scenarios)} scenario(s) from {directory} with {jobs} job(s)", err=True)
     results: dict[str, dict] = {}
     context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
@@ -345,6 +373,9 @@ def bench(scenarios: tuple[Path, ...], duration: float | None, overrides: tuple[
     click.echo(f"{'scenario':<28}{'part':<12}{'mean':>8}{'std':>8}{'p50':>8}{'p99':>8}  ms per ERG tick")
     for scenario in loaded:
         result = bench_scenario(scenario, duration)
+        if not len(result.ticks_ms["total"]):
+            click.echo(f"{scenario.name:<28}no ERG tick in {result.sim_time:g} s")
+            continue
         for part in PARTS:
             stats = result.stats(part)
             label = scenario.name if part == PARTS[0] else ""
@@ -402,7 +433,8 @@ def campaign(
     two random configurations, with a random influence margin (0.03-0.4 m) and ERG rate
     (100 Hz or 1 kHz), and runs it with the paper's terminal set [energy] and/or ergsim's
     default [energy, clearance]. Writes one JSON line per run (campaign.jsonl) and a table;
-    exits 1 if a run with the default terminal set violates an obstacle by more than 0.5 mm.
+    exits 1 if a run with the default terminal set violates an obstacle by more than 0.5 mm
+    or fails.
 
     \b
     Examples:
@@ -469,31 +501,28 @@ def campaign(
     text = _campaign_table(rows, scenes, seed, campaigns.paired_time_cost(results) if len(terminals) == 2 else None)
     (output / "table.md").write_text(text + "\n")
     click.echo(text)
-    failed_default = [r for r in results if r["terminal"] == "default" and r.get("status") != "completed"]
-    violated_default = [
-        r for r in results if r["terminal"] == "default" and r.get("max_violation", 0.0) > campaigns.VIOLATION_TOLERANCE
-    ]
-    for r in violated_default:
-        click.echo(f"VIOLATION: seed {r['seed']} ({1e3 * r['max_violation']:.2f} mm) with the default set", err=True)
-    sys.exit(EXIT_FAILED if violated_default or failed_default else EXIT_OK)
+    problems = campaigns.failures(results)
+    for problem in problems:
+        click.echo(problem, err=True)
+    sys.exit(EXIT_FAILED if problems else EXIT_OK)
 
 
 def _campaign_table(rows: list[dict], scenes: int, seed: int, paired: dict | None = None) -> str:
     header = (
         "| terminal set | runs | violations > 0.5 mm | worst (mm) | reached | median time to reach (s) "
-        "| median Δ = 0 share | runs with limit violations |"
+        "| median Δ = 0 share | runs with limit violations | failed |"
     )
     lines = [
         f"Campaign: {scenes} scenes from seed {seed}.",
         "",
         header,
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for row in rows:
         lines.append(
             f"| {row['sets']} | {row['runs']} | {row['violations']} | {row['worst_violation_mm']:.2f} "
             f"| {row['reached']} | {row['median_time_to_reach_s']:.2f} | {row['median_dsm_zero_fraction']:.3f} "
-            f"| {row['limit_violations']} |"
+            f"| {row['limit_violations']} | {row['failed']} |"
         )
     if paired is not None and paired["scenes"]:
         lines += [
@@ -528,6 +557,9 @@ def _campaign_case(case_seed: int, terminals: list[str], output: Path) -> None:
         except OutputError as error:
             _fail(str(error))
         _report(result, quiet=False, show_checks=False)
+        if result.status == "interrupted" or result.stop_requested:
+            click.echo("interrupted: log and summary finalised", err=True)
+            sys.exit(EXIT_INTERRUPTED)
 
 
 def entry() -> None:

@@ -27,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 import ergsim
-from ergsim.build import World, build_world
+from ergsim import checks
+from ergsim.build import World, build_world, plant_for
 from ergsim.erg.governor import GovernorStep
 from ergsim.errors import ErgsimError
 from ergsim.expectations import evaluate
@@ -51,13 +52,15 @@ class OutputError(ErgsimError):
 
 @dataclass
 class RunResult:
-    """Where a run wrote and what it found."""
+    """Where a run wrote and what it found. ``stop_requested``: Ctrl-C was pressed during the
+    run (its status is ``interrupted`` unless the loop had already ended)."""
 
     scenario: str
     directory: Path
     log: Path
     summary_path: Path
     summary: dict
+    stop_requested: bool = False
 
     @property
     def status(self) -> str:
@@ -79,19 +82,30 @@ def versions() -> dict[str, str]:
     return found
 
 
-def prepare_output(directory: Path, name: str, force: bool = False) -> None:
-    """Make ``directory`` ready for a run of ``name`` without overwriting anything foreign.
+def check_output(directory: Path, force: bool = False) -> None:
+    """Raise :class:`OutputError` if a run may not write into ``directory``; write nothing.
 
     A folder that ergsim wrote (it holds the marker) may be reused: its run files are
-    replaced. Any other existing, non-empty folder is refused unless ``force``.
+    replaced. Any other existing, non-empty folder is refused unless ``force``, and so is a
+    path that is (or lies under) a file, or a folder that cannot be written.
     """
-    if directory.exists() and not directory.is_dir():
-        raise OutputError(f"{directory}: exists and is not a folder")
+    directory = Path(directory)
+    existing = next((p for p in (directory, *directory.parents) if p.exists()), None)
+    if existing is not None and not existing.is_dir():
+        raise OutputError(f"{directory}: {existing} exists and is not a folder")
     if directory.is_dir() and any(directory.iterdir()) and not (directory / MARKER).exists() and not force:
         raise OutputError(
             f"{directory}: exists and was not written by ergsim; choose another output folder (-o) "
             "or pass --force to write into it"
         )
+    if existing is not None and not os.access(existing, os.W_OK | os.X_OK):
+        raise OutputError(f"{directory}: cannot write into {existing} (permission denied)")
+
+
+def prepare_output(directory: Path, name: str, force: bool = False) -> None:
+    """Make ``directory`` ready for a run of ``name`` without overwriting anything foreign
+    (:func:`check_output`), and mark it as ergsim's."""
+    check_output(directory, force)
     directory.mkdir(parents=True, exist_ok=True)
     (directory / MARKER).write_text(f"ergsim {ergsim.__version__} run of {name}\n")
 
@@ -145,13 +159,7 @@ class RunRecorder:
         self.clearance_every = clearance_every
         self.scene_every = max(1, round(1.0 / (SCENE_RATE * plant.dt)))
         self.progress = progress
-        limits = world.limits
-        self._tau_max, self._q_min, self._q_max, self._dq_max = (
-            limits.tau_max,
-            limits.q_min,
-            limits.q_max,
-            limits.dq_max,
-        )
+        self.limits = world.limits
         names = [o.name for o in world.true_obstacles]
         self.obstacle_violation = dict.fromkeys(names, 0.0)
         self.min_clearance = dict.fromkeys(names, math.inf)
@@ -177,15 +185,14 @@ class RunRecorder:
         self._episode: dict | None = None
         self._previous_q_r: np.ndarray | None = None
         self._delta_was_zero = False
+        # Set by an ERG tick whose prediction is valid: the control tick that follows (the same
+        # state, the same perceived obstacles) counts whether the ERG saw a human constraint violated.
+        self._count_perceived = False
 
     # -- observer ------------------------------------------------------------------------
     def on_erg(self, t: float, step: GovernorStep) -> None:
         self.delta = step.delta
-        if self.world.perceived and step.prediction is not None and step.prediction.valid:
-            now = step.prediction.points[0]
-            if any(float(o.clearance(now)) < 0.0 for o in self.world.perceived.values()):
-                self.perceived_violation_ticks += 1
-                self.perceived_violation_delta_zero += step.delta <= 0.0
+        self._count_perceived = bool(self.world.perceived) and step.prediction is not None and step.prediction.valid
         self.deltas.append(step.delta)
         self.compute_ms.append(step.compute_ms["total"])
         self.log.erg_state(
@@ -240,10 +247,13 @@ class RunRecorder:
             self.delta_zero_ticks += 1
             self.max_speed_when_delta_zero = max(self.max_speed_when_delta_zero, ee_speed)
 
+        clearance_tick = tick.k % self.clearance_every == 0
+        scene_tick = tick.k % self.scene_every == 0
+        # The segment model's points at q, once per tick, for every use below.
+        points = world.robot.joint_points(q) if world.true_obstacles or scene_tick else None
         clearances = {}
         violated: list[tuple[str, float]] = []
         if world.true_obstacles:
-            points = world.robot.joint_points(q)
             for obstacle in world.true_obstacles:
                 value = float(obstacle.clearance(points))
                 clearances[obstacle.name] = value
@@ -253,6 +263,16 @@ class RunRecorder:
                     self.obstacle_violation[obstacle.name] = -value
                 if value < 0.0 and obstacle.name in self.human_names:
                     violated.append((obstacle.name, -value))
+        # Perceived clearances (what the ERG sees of the people), once per ERG tick: they are
+        # logged and they count the ERG ticks that saw a violation.
+        perceived: dict[str, float] = {}
+        if world.perceived and (clearance_tick or self._count_perceived):
+            perceived = {name: float(obstacle.clearance(points)) for name, obstacle in world.perceived.items()}
+        if self._count_perceived:
+            self._count_perceived = False
+            if any(value < 0.0 for value in perceived.values()):
+                self.perceived_violation_ticks += 1
+                self.perceived_violation_delta_zero += delta_zero
         self._track_episode(t, violated, ee_speed, delta_zero)
         if violated:
             self.human_violation_ticks += 1
@@ -268,10 +288,10 @@ class RunRecorder:
                 for name, value in clearances.items():
                     window.min_clearance[name] = min(window.min_clearance[name], value)
 
-        if tick.k % self.clearance_every == 0:
-            self._log_clearances(tick, clearances)
-        if tick.k % self.scene_every == 0:
-            self._log_scene(t, q)
+        if clearance_tick:
+            self._log_clearances(tick, clearances, perceived)
+        if scene_tick:
+            self._log_scene(t, q, points)
             if self.progress is not None:
                 self.progress(t + self.plant.dt)
 
@@ -308,32 +328,30 @@ class RunRecorder:
         self.episodes.append(episode)
         self._episode = None
 
-    def _log_scene(self, t: float, q: np.ndarray) -> None:
+    def _log_scene(self, t: float, q: np.ndarray, points: np.ndarray) -> None:
         """/tf (the link frames) and /scene (link capsules, the true obstacles, the magenta
-        shortest-distance lines) in the pose of the true state, for Foxglove's 3-D panel."""
-        robot = self.world.robot
-        self.log.transforms(t, frame_transforms(t, link_placements(robot, q)))
-        self.log.scene(t, scene_update(t, robot.joint_points(q), self.world.true_obstacles))
+        shortest-distance lines) in the pose of the true state (q, its joint ``points``), for
+        Foxglove's 3-D panel."""
+        self.log.transforms(t, frame_transforms(t, link_placements(self.world.robot, q)))
+        self.log.scene(t, scene_update(t, points, self.world.true_obstacles))
 
-    def _log_clearances(self, tick: ControlTick, clearances: dict[str, float]) -> None:
+    def _log_clearances(self, tick: ControlTick, clearances: dict[str, float], perceived: dict[str, float]) -> None:
         q = tick.q
         mesh = self.mesh.measure(q) if self.mesh is not None else {}
         for name, value in mesh.items():
             self.min_mesh_clearance[name] = min(self.min_mesh_clearance[name], value)
         entries = {name: {"clearance": value, "mesh_clearance": mesh.get(name)} for name, value in clearances.items()}
-        if self.world.perceived:
-            points = self.world.robot.joint_points(q)
-            for name, obstacle in self.world.perceived.items():
-                value = float(obstacle.clearance(points))
-                self.min_perceived_clearance[name] = min(self.min_perceived_clearance[name], value)
-                entries[name]["perceived_clearance"] = value
+        for name, value in perceived.items():
+            self.min_perceived_clearance[name] = min(self.min_perceived_clearance[name], value)
+            entries[name]["perceived_clearance"] = value
+        limits = self.limits
         self.log.clearance(
             tick.t,
             obstacles=entries,
             limits={
-                "joint_position": float(np.minimum(q - self._q_min, self._q_max - q).min()),
-                "joint_velocity": float((self._dq_max - np.abs(tick.dq)).min()),
-                "torque": float((self._tau_max - np.abs(tick.tau_cmd)).min()),
+                "joint_position": float(np.minimum(q - limits.q_min, limits.q_max - q).min()),
+                "joint_velocity": float((limits.dq_max - np.abs(tick.dq)).min()),
+                "torque": float((limits.tau_max - np.abs(tick.tau_cmd)).min()),
             },
         )
 
@@ -398,8 +416,7 @@ class RunRecorder:
             max_violation[kind] = max(
                 (self.obstacle_violation[o.name] for o in world.true_obstacles if o.kind == kind), default=0.0
             )
-        for name, value in self.obstacle_violation.items():
-            max_violation[name] = value
+        max_violation.update(self.obstacle_violation)
         end = max(sim_time - plant.dt, 0.0)
         q_r = world.reference(end)
         q_v = world.governor.q_v if world.governor is not None else q_r
@@ -427,7 +444,7 @@ class RunRecorder:
             "max_error": dict(self.max_error),
             "max_ee_speed": self.max_ee_speed,
             "final_clearance": self._final_clearance(),
-            "erg_compute_ms": _stats(compute),
+            "erg_compute_ms": tick_stats(compute),
             "reflexes": [reflex.as_dict() for reflex in plant.monitor.reflexes],
         }
         human = self._human_summary()
@@ -471,7 +488,9 @@ class StopRequest:
             signal.signal(signal.SIGINT, self._previous)
 
 
-def _stats(values: np.ndarray) -> dict[str, float] | None:
+def tick_stats(values: np.ndarray) -> dict[str, float] | None:
+    """Mean, std, p50, p99 and max of per-tick times (ms); None for none."""
+    values = np.asarray(values)
     if values.size == 0:
         return None
     return {
@@ -498,6 +517,15 @@ class NullLog:
     joint_state = erg_state = clearance = event = scene = transforms = close = _ignore
 
 
+def _bare_summary(scenario: Scenario, status: str, sim_time: float, error: str | None) -> dict:
+    """The summary of a run whose metrics could not be computed: status, time and the error."""
+    summary = {"scenario": scenario.name, "status": status, "sim_time_s": sim_time}
+    if error is not None:
+        summary["error"] = error
+    summary.update(expectations=[], reflexes=[])
+    return summary
+
+
 def _simulate(
     scenario: Scenario,
     world: World,
@@ -505,20 +533,23 @@ def _simulate(
     log: RunLog | NullLog,
     mesh: MeshClearance | None,
     progress: Callable[[float], None] | None,
+    stop: Callable[[], bool],
     observers: tuple = (),
 ) -> tuple[dict, str]:
     """Run the closed loop with a recorder; return (summary, status). Never raises for a
-    failure inside the loop: it becomes status ``failed`` with the error in the summary."""
-    erg_every = round(scenario.rates.control / scenario.rates.erg)
-    recorder = RunRecorder(scenario, world, plant, log, mesh, erg_every, progress)
-    loop = ClosedLoop(
-        plant, world.controller, world.reference, world.governor, scenario.robot.halt_on_reflex, world.environment
-    )
+    failure building the loop, inside it or in its metrics: it becomes status ``failed`` with
+    the error in the summary (a KeyboardInterrupt in the loop, status ``interrupted``)."""
+    recorder: RunRecorder | None = None
     error = None
     start = time.perf_counter()
     try:
-        with StopRequest() as stop:
-            status = loop.run(scenario.duration, (recorder, *observers), stop=stop)
+        # Clearances are logged at the ERG rate, also when the ERG is off (the loop then has no ERG tick).
+        erg_every = checks.ticks_per(scenario.rates.control, scenario.rates.erg)
+        recorder = RunRecorder(scenario, world, plant, log, mesh, erg_every, progress)
+        loop = ClosedLoop(
+            plant, world.controller, world.reference, world.governor, scenario.robot.halt_on_reflex, world.environment
+        )
+        status = loop.run(scenario.duration, (recorder, *observers), stop=stop)
         if status == "interrupted":
             log.event(plant.t, "interrupted", "run interrupted by the user", "error")
         if status == "halted_by_reflex":
@@ -531,19 +562,14 @@ def _simulate(
         log.event(plant.t, "failed", error, "error")
     wall_time = time.perf_counter() - start
     try:
+        if recorder is None:
+            return _bare_summary(scenario, status, plant.t, error), status
         summary = recorder.summary(status, wall_time, error)
     except Exception as exc:  # never leave the log unfinished because a metric failed
         status = "failed"
         error = f"{error}; " if error else ""
         error += f"summary: {type(exc).__name__}: {exc}"
-        summary = {
-            "scenario": scenario.name,
-            "status": status,
-            "sim_time_s": plant.t,
-            "error": error,
-            "expectations": [],
-            "reflexes": [],
-        }
+        summary = _bare_summary(scenario, status, plant.t, error)
     return summary, status
 
 
@@ -553,16 +579,8 @@ def simulate(scenario: Scenario, observers: tuple = (), mesh: bool = False) -> d
     ``observers`` see every tick as the recorder does; ``mesh`` adds PyBullet's mesh clearances.
     """
     world = build_world(scenario)
-    plant = PyBulletPlant(
-        world.description, world.limits, dt=world.control_period, q0=scenario.robot.q0, dq0=scenario.robot.dq0
-    )
-    meshes = MeshClearance(world.description, world.true_obstacles) if mesh and world.true_obstacles else None
-    try:
-        summary, _ = _simulate(scenario, world, plant, NullLog(), meshes, None, observers)
-    finally:
-        plant.close()
-        if meshes is not None:
-            meshes.close()
+    with plant_for(scenario, world, mesh) as (plant, meshes), StopRequest() as stop:
+        summary, _ = _simulate(scenario, world, plant, NullLog(), meshes, None, stop, observers)
     return summary
 
 
@@ -571,39 +589,46 @@ def run_scenario(
     output_root: Path,
     progress: Callable[[float], None] | None = None,
     force: bool = False,
+    world: World | None = None,
 ) -> RunResult:
     """Simulate ``scenario`` and write its log and summary under ``output_root/<name>/``.
 
-    Raises :class:`OutputError` (before simulating) if the folder holds foreign files.
-    Ctrl-C ends the run with status ``interrupted`` and an exception inside the loop with
-    ``failed``; either way the log and summary are finalised and the result returned.
+    ``world`` is the scenario's :func:`~ergsim.build.build_world` if already built (it is
+    used once: it holds the governor's state); by default it is built here.
+
+    Raises :class:`OutputError` if the folder holds foreign files, and the world's errors
+    (bad input), before anything is written. Once the log is open, whatever happens ends
+    the run: Ctrl-C with status ``interrupted`` (the first one at the end of the current
+    control tick), an exception with ``failed``; either way the log and summary are
+    finalised and the result returned.
     """
     directory = Path(output_root) / scenario.name
-    prepare_output(directory, scenario.name, force)
+    check_output(directory, force)
     log_path = directory / f"{scenario.name}.mcap"
     summary_path = directory / "summary.json"
-    world = build_world(scenario)
-    plant = PyBulletPlant(
-        world.description, world.limits, dt=world.control_period, q0=scenario.robot.q0, dq0=scenario.robot.dq0
-    )
-    mesh = MeshClearance(world.description, world.true_obstacles) if world.true_obstacles else None
-    log = RunLog(
-        log_path,
-        scenario.name,
-        scenario.resolved_yaml(),
-        scenario.source,
-        versions(),
-        constraint_names=[c.name for c in world.governor.dsm_constraints] if world.governor is not None else (),
-        obstacle_names=[o.name for o in world.true_obstacles],
-        perceived_names=list(world.perceived),
-    )
-    try:
-        summary, status = _simulate(scenario, world, plant, log, mesh, progress)
-        summary["log"] = log_path.name
-        log.close(status, jsonable(summary))
-        _write_json(summary_path, summary)
-    finally:
-        plant.close()
-        if mesh is not None:
-            mesh.close()
-    return RunResult(scenario.name, directory, log_path, summary_path, summary)
+    if world is None:
+        world = build_world(scenario)
+    with plant_for(scenario, world, mesh=True) as (plant, mesh), StopRequest() as stop:
+        prepare_output(directory, scenario.name, force)
+        log = RunLog(
+            log_path,
+            scenario.name,
+            scenario.resolved_yaml(),
+            scenario.source,
+            versions(),
+            constraint_names=[c.name for c in world.governor.dsm_constraints] if world.governor is not None else (),
+            obstacle_names=[o.name for o in world.true_obstacles],
+            perceived_names=list(world.perceived),
+        )
+        try:
+            with log:  # anything raised in here closes the log as failed (interrupted) first
+                summary, status = _simulate(scenario, world, plant, log, mesh, progress, stop)
+                summary["log"] = log_path.name
+                log.close(status, jsonable(summary))
+                _write_json(summary_path, summary)
+        except (Exception, KeyboardInterrupt) as exc:
+            status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
+            summary = _bare_summary(scenario, status, plant.t, f"{type(exc).__name__}: {exc}")
+            summary["log"] = log_path.name
+            _write_json(summary_path, summary)
+    return RunResult(scenario.name, directory, log_path, summary_path, summary, stop.requested)

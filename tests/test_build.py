@@ -1,8 +1,9 @@
 """Scenario → library objects."""
 
 import numpy as np
+import pytest
 
-from ergsim.build import build_world
+from ergsim.build import build_world, plant_for
 from ergsim.erg.constraints import EEVelocityConstraint, WallConstraint
 from ergsim.scenario import load_scenario
 from tests.conftest import Q0
@@ -45,3 +46,20 @@ def test_terminal_sets_switch():
     # An obstacle left out of the DSM is left out of the terminal set too (Exp. 2's wall).
     exp2 = build_world(load_scenario(SCENARIOS / "exp2_wall_without_dsm.yaml")).governor
     assert "terminal_clearance" not in [c.name for c in exp2.constraints]
+
+
+def test_plant_for_sets_up_and_always_closes_plant_and_meshes():
+    scenario = load_scenario(SCENARIOS / "exp3_wall_with_dsm.yaml")
+    world = build_world(scenario)
+    with pytest.raises(RuntimeError, match="body failed"), plant_for(scenario, world, mesh=True) as (plant, mesh):
+        np.testing.assert_allclose(plant.q, scenario.robot.q0, atol=1e-12)
+        assert plant.dt == world.control_period == 0.001
+        assert set(mesh.measure(plant.q)) == {"wall"}
+        raise RuntimeError("body failed")
+    assert plant.client is None and mesh.client is None  # both disconnected
+    with plant_for(scenario, world) as (plant, mesh):
+        assert mesh is None  # meshes only when asked for
+    assert plant.client is None
+    free = load_scenario(SCENARIOS / "exp1_obstacle_free.yaml")
+    with plant_for(free, build_world(free), mesh=True) as (plant, mesh):
+        assert mesh is None  # nothing to measure

@@ -1,6 +1,9 @@
 """The randomized static-obstacle campaign: its scenes, its runs, its command."""
 
 import json
+import os
+import signal
+import threading
 
 import numpy as np
 import pytest
@@ -9,6 +12,7 @@ from click.testing import CliRunner
 from ergsim import campaign
 from ergsim.cli import main
 from ergsim.robot import PandaLimits
+from ergsim.run import MARKER
 
 
 def obstacles_of(case):
@@ -110,6 +114,9 @@ def test_campaign_command(tmp_path):
     lines = [json.loads(line) for line in (tmp_path / "campaign.jsonl").read_text().splitlines()]
     assert [(r["seed"], r["terminal"]) for r in lines] == [(0, "default"), (1, "default")]
     assert "| energy+clearance | 2 | 0 |" in result.output
+    assert "| runs with limit violations | failed |" in result.output
+    (row,) = [line for line in result.output.splitlines() if line.startswith("| energy+clearance |")]
+    assert row.endswith("| 0 | 0 |")  # no run with limit violations, none failed
     assert (tmp_path / "table.md").read_text().strip() in result.output
 
 
@@ -190,3 +197,75 @@ def test_comparing_both_sets_reports_the_paired_speed_cost(tmp_path):
     assert result.exit_code == 0, result.output
     assert "| energy | 1 |" in result.output and "| energy+clearance | 1 |" in result.output
     assert "Same scenes, [energy, clearance] against [energy]: of 1 scenes" in result.output
+
+
+def _violating(seed: int, terminal: str, violation: float) -> dict:
+    return {**_run(seed, terminal, 1.0), "max_violation": violation}
+
+
+def test_failures_decide_the_exit_code():
+    ok = [_run(0, "default", 1.0), _violating(1, "default", campaign.VIOLATION_TOLERANCE)]  # at the tolerance: ok
+    assert campaign.failures(ok) == []
+    # The paper's set is compared, not judged: its violations never fail a campaign.
+    assert campaign.failures([*ok, _violating(2, "paper", 0.05), {**_run(3, "paper", None), "status": "failed"}]) == []
+    violated = campaign.failures([*ok, _violating(4, "default", 0.0123)])
+    assert violated == ["VIOLATION: seed 4 (12.30 mm) with the default set"]
+    crashed = {"seed": 5, "terminal": "default", "status": "failed", "error": "RuntimeError: boom"}
+    assert campaign.failures([*ok, crashed]) == ["FAILED: seed 5 with the default set: failed: RuntimeError: boom"]
+    both = {**_violating(6, "default", 0.002), "status": "failed", "error": "FloatingPointError: nan"}
+    assert campaign.failures([both]) == [
+        "VIOLATION: seed 6 (2.00 mm) with the default set",
+        "FAILED: seed 6 with the default set: failed: FloatingPointError: nan",
+    ]
+    (row,) = campaign.table([crashed, _run(7, "default", 1.0)])
+    assert (row["runs"], row["failed"]) == (1, 1)  # the failed run has no metrics; it is counted apart
+
+
+def test_make_test_campaign_fails_on_a_violation_with_the_default_set(tmp_path):
+    """`make test` runs `ergsim campaign -n 20 -j 2 --terminal default --quiet`: a default run
+    that violates an obstacle makes it exit 1 with a message. The violating run here is a kept
+    line of an interrupted campaign (--resume), so nothing needs simulating."""
+    (tmp_path / MARKER).write_text("ergsim campaign\n")
+    (tmp_path / "campaign.jsonl.partial").write_text(json.dumps(_violating(0, "default", 0.0123)) + "\n")
+    command = ["campaign", "-n", "1", "-j", "2", "--terminal", "default", "--quiet", "-o", str(tmp_path)]
+    result = CliRunner().invoke(main, [*command, "--resume"])
+    assert result.exit_code == 1, result.output
+    assert "VIOLATION: seed 0 (12.30 mm) with the default set" in result.output
+    assert "| energy+clearance | 1 | 1 | 12.30 |" in result.output
+    assert json.loads((tmp_path / "campaign.jsonl").read_text()) == _violating(0, "default", 0.0123)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_run_that_raises_becomes_a_failed_record(workers):
+    """With -j 1 as with a pool: an exception in a run (here an unknown terminal set) is a
+    failed record, the other runs go on."""
+    recorded = []
+    results = campaign.run_campaign([0], ["bogus", "bogus2"], workers, recorded.append)
+    assert [(r["terminal"], r["status"]) for r in results] == [("bogus", "failed"), ("bogus2", "failed")]
+    assert results[0]["error"] == "KeyError: 'bogus'"
+    assert sorted(r["terminal"] for r in recorded) == ["bogus", "bogus2"]
+
+
+def test_resume_runs_failed_and_interrupted_runs_again():
+    lines = [
+        json.dumps(_run(0, "default", 1.0)),
+        json.dumps({**_run(1, "default", None), "status": "failed", "error": "FloatingPointError: nan"}),
+        json.dumps({**_run(2, "default", None), "status": "interrupted"}),
+        json.dumps({"seed": 3, "terminal": "default", "status": "failed", "error": "boom"}),
+    ]
+    kept = campaign.kept_results(lines, campaign.jobs([0, 1, 2, 3], ["default"]))
+    assert list(kept) == [(0, "default")]
+
+
+def test_ctrl_c_stops_a_one_job_campaign_without_recording_the_cut_run():
+    """Ctrl-C during the second run of a -j 1 campaign: the campaign stops (KeyboardInterrupt,
+    which the command turns into exit 130) and the run it cut short is not recorded as one."""
+    recorded = []
+
+    def ctrl_c_soon(result):
+        recorded.append(result)
+        threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+
+    with pytest.raises(KeyboardInterrupt):
+        campaign.run_campaign([0, 1, 2], ["default"], 1, ctrl_c_soon)
+    assert [(r["seed"], r["status"]) for r in recorded] == [(0, "completed")]

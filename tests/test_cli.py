@@ -1,14 +1,17 @@
 """The command line, end to end on real scenarios: outputs, tables and exit codes."""
 
 import json
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
 from ergsim.cli import main
+from ergsim.log import read_log
 from tests.paths import CONFIGS
 from tests.runs import short_scenario
 
@@ -20,7 +23,7 @@ def invoke(*args):
 
 
 def test_help_on_every_command_has_an_example():
-    for command in ("run", "validate", "replay", "bench"):
+    for command in ("run", "validate", "replay", "bench", "plot", "campaign"):
         result = invoke(command, "--help")
         assert result.exit_code == 0
         assert "Example" in result.output and f"ergsim {command}" in result.output
@@ -51,6 +54,49 @@ def test_several_scenarios_and_overrides(tmp_path):
     for name in ("a", "b"):
         text = (tmp_path / "out" / name / "summary.json").read_text()
         assert json.loads(text)["status"] == "completed"
+
+
+def test_a_foreign_folder_of_a_later_scenario_stops_before_the_first_run(tmp_path):
+    a, b = short_scenario(tmp_path, "a"), short_scenario(tmp_path, "b")
+    (tmp_path / "out" / "b").mkdir(parents=True)
+    (tmp_path / "out" / "b" / "mine.txt").write_text("keep me")
+    result = invoke("run", a, b, "-o", tmp_path / "out", "--quiet")
+    assert result.exit_code == 2
+    assert f"error: {tmp_path / 'out' / 'b'}: exists and was not written by ergsim" in result.output
+    assert not (tmp_path / "out" / "a").exists()  # a was not simulated first
+    assert [p.name for p in (tmp_path / "out" / "b").iterdir()] == ["mine.txt"]
+
+
+def test_two_scenarios_with_one_name_are_refused(tmp_path):
+    a = short_scenario(tmp_path, "a")
+    other = tmp_path / "other"
+    other.mkdir()
+    clash = short_scenario(other, "a")  # another file, the same name: the same output folder
+    result = invoke("run", a, clash, "-o", tmp_path / "out")
+    assert result.exit_code == 2
+    assert f"error: {clash}: name: 'a' is also the name of {a}; both runs would write {tmp_path / 'out' / 'a'}" in (
+        result.output
+    )
+    result = invoke("run", a, a, "-o", tmp_path / "out")
+    assert result.exit_code == 2 and f"error: {a}: name: 'a' is given twice" in result.output
+    assert not (tmp_path / "out").exists()
+
+
+def test_replay_refuses_one_name_twice_and_foreign_folders_before_writing(tmp_path):
+    folder = tmp_path / "scenarios"
+    folder.mkdir()
+    first, second = short_scenario(folder, "one"), short_scenario(folder, "two")
+    second.write_text(second.read_text().replace("name: two", "name: one"))
+    result = invoke("replay", folder, "-o", tmp_path / "out")
+    assert result.exit_code == 2
+    assert f"error: {second}: name: 'one' is also the name of {first}" in result.output
+    assert not (tmp_path / "out").exists()
+    second.write_text(second.read_text().replace("name: one", "name: two"))
+    (tmp_path / "out" / "two").mkdir(parents=True)
+    (tmp_path / "out" / "two" / "mine.txt").write_text("keep me")
+    result = invoke("replay", folder, "-o", tmp_path / "out")
+    assert result.exit_code == 2 and "not written by ergsim" in result.output
+    assert not (tmp_path / "out" / "one").exists()  # the check writes nothing, not even a marker
 
 
 def test_bad_input_exits_2_naming_file_line_and_key(tmp_path):
@@ -120,6 +166,42 @@ def test_console_script_exit_codes_and_clean_stdout(tmp_path):
     assert "pybullet build time" not in ok.stdout + ok.stderr
     bad = subprocess.run([ERGSIM, "validate", tmp_path / "nope.yaml"], capture_output=True, text=True)
     assert bad.returncode == 2 and "nope.yaml" in bad.stderr
+
+
+def test_bench_shorter_than_an_erg_tick(tmp_path):
+    result = invoke("bench", short_scenario(tmp_path), "--duration", "0.0001")
+    assert result.exit_code == 0, result.output
+    assert "short" in result.output and "no ERG tick" in result.output
+
+
+@pytest.mark.skipif(not ERGSIM.exists(), reason="the ergsim console script is not installed next to this Python")
+def test_ctrl_c_on_the_console_script_exits_130_with_finalised_outputs(tmp_path):
+    """SIGINT (Ctrl-C) once the run writes its log: the loop stops at the end of a tick, the log
+    and summary.json are finalised as interrupted and the exit code is 130."""
+    path = short_scenario(tmp_path)
+    out = tmp_path / "out"
+    partial = out / "short" / "short.mcap.partial"
+    command = [ERGSIM, "run", path, "-o", out, "--set", "duration=120", "--quiet"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not partial.exists():
+            assert process.poll() is None, process.communicate()
+            assert time.monotonic() < deadline, "the run never started writing its log"
+            time.sleep(0.02)
+        process.send_signal(signal.SIGINT)
+        stdout, stderr = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 130, stdout + stderr
+    assert "interrupted: log and summary finalised" in stderr
+    assert not partial.exists()
+    contents = read_log(out / "short" / "short.mcap")
+    assert contents.complete and contents.status == "interrupted"
+    summary = json.loads((out / "short" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and 0.0 < summary["sim_time_s"] < 120.0
 
 
 def test_bench_runs_the_moving_world(tmp_path):

@@ -1,5 +1,6 @@
 """A real run: its log, read back and validated message by message, and its summary."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -8,7 +9,9 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
+import yaml
 
+from ergsim.errors import ParameterError
 from ergsim.log import read_log
 from ergsim.run import MARKER, OutputError, run_scenario
 from ergsim.scenario import load_scenario
@@ -85,7 +88,11 @@ def test_every_message_of_a_real_log_validates_against_its_schema(finished):
             validator.validate(message)
     metadata = contents.metadata["scenario"]
     assert metadata["name"] == "short" and {"ergsim", "pinocchio", "pybullet"} <= metadata.keys()
-    assert "normal_deg" in metadata["yaml"] or "normal" in metadata["yaml"]
+    resolved = yaml.safe_load(metadata["yaml"])  # the resolved scenario: includes merged, defaults filled
+    assert "include" not in resolved and len(resolved["robot"]["kp"]) == 7  # from configs/panda.yaml
+    (wall,) = resolved["obstacles"]["walls"]
+    assert wall["name"] == "wall" and wall["normal_deg"] == 310  # as the file gives it
+    assert wall["eta"] == 0.001  # a default the file leaves out
     assert contents.attachments["short.yaml"].startswith(b"name: short")
 
 
@@ -120,10 +127,15 @@ def test_foreign_output_folder_is_refused(tmp_path):
 def test_rerun_replaces_its_own_outputs(tmp_path):
     scenario = load_scenario(short_scenario(tmp_path))
     first = run_scenario(scenario, tmp_path / "out")
-    stamp = first.summary_path.stat().st_mtime_ns
+    first.summary_path.write_text('{"sentinel": "the first run"}\n')
+    first.log.write_bytes(b"sentinel: not an MCAP file")
     second = run_scenario(scenario, tmp_path / "out")
-    assert second.summary_path.stat().st_mtime_ns >= stamp
-    assert read_log(second.log).complete
+    assert second.summary_path == first.summary_path and second.log == first.log
+    summary = json.loads(second.summary_path.read_text())
+    assert "sentinel" not in summary
+    assert summary["status"] == "completed" and summary["wall_time_s"] == second.summary["wall_time_s"]
+    contents = read_log(second.log)
+    assert contents.complete and json.loads(contents.metadata["run"]["summary"]) == summary
 
 
 def test_ctrl_c_finalises_log_and_summary(tmp_path):
@@ -156,6 +168,37 @@ def test_an_exception_in_the_loop_gives_a_failed_run_with_its_log(tmp_path):
     contents = read_log(result.log)
     assert contents.status == "failed"
     assert np.isclose(contents.messages["/robot/joint_state"][-1]["t"], 0.2, atol=0.011)
+
+
+def test_a_failure_after_the_log_opened_outside_the_loop_finalises_log_and_summary(tmp_path):
+    """A scenario built in code, past the loader's checks: its ERG rate (300 Hz) does not divide
+    the control rate. The world builds and the log opens; then the closed loop refuses the
+    rates before the first tick. The run ends failed with a finalised log and summary.json."""
+    scenario = load_scenario(short_scenario(tmp_path))
+    odd = dataclasses.replace(scenario, rates=dataclasses.replace(scenario.rates, erg=300.0))
+    result = run_scenario(odd, tmp_path / "out")
+    assert result.status == "failed"
+    assert result.summary["error"].startswith("ParameterError: rates: the control rate (1000 Hz)")
+    assert result.log.is_file() and not result.log.with_name("short.mcap.partial").exists()
+    contents = read_log(result.log)
+    assert contents.complete and contents.status == "failed"
+    assert not contents.messages.get("/robot/joint_state")  # it failed before the first tick
+    assert [m["kind"] for m in contents.messages["/events"]] == ["failed"]
+    summary = json.loads(result.summary_path.read_text())
+    assert summary["status"] == "failed" and summary["error"] == result.summary["error"]
+    assert summary["sim_time_s"] == 0.0 and summary["log"] == "short.mcap"
+    assert json.loads(contents.metadata["run"]["summary"]) == summary
+    assert not result.passed
+
+
+def test_a_world_that_cannot_be_built_writes_nothing(tmp_path):
+    """Bad input found while building the world (here kp of 6 values, set in code past the
+    loader's checks) stops the run before the output folder exists."""
+    scenario = load_scenario(short_scenario(tmp_path))
+    bad = dataclasses.replace(scenario, robot=dataclasses.replace(scenario.robot, kp=np.ones(6)))
+    with pytest.raises(ParameterError, match="kp"):
+        run_scenario(bad, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
 
 
 FOXGLOVE = Path(__file__).resolve().parents[1].parent / "shared" / "foxglove-schemas"

@@ -303,7 +303,7 @@ class RunData:
         Raises:
             LogError: the logged scenario's hand or payload is invalid (the message names the log).
         """
-        from ergsim.robot import PandaDescription, Payload
+        from ergsim.build import panda_description
         from ergsim.scenario import ScenarioError
         from ergsim.scenario.schema import robot_body
 
@@ -311,9 +311,7 @@ class RunData:
             hand, payload = robot_body(self.scenario.get("robot", {}), f"{self.contents.path} (scenario metadata)")
         except ScenarioError as error:
             raise LogError(str(error)) from error
-        # as ergsim.build.build_description (which takes a whole Scenario)
-        built = None if payload is None else Payload(payload.mass, payload.com, payload.inertia)
-        return PandaDescription(hand=hand, payload=built)
+        return panda_description(hand, payload)
 
     @cached_property
     def robot(self):
