@@ -110,20 +110,7 @@ def test_non_monotonic_csv_is_bad_input(tmp_path):
 
 
 def test_part_marker_must_be_in_the_trace(tmp_path):
-    person_csv(tmp_path)
-    path = write(
-        tmp_path,
-        "human.yaml",
-        f"""\
-name: human
-duration: 1
-include: {CONFIGS}/erg_paper.yaml
-humans:
-  - name: op
-    trace: {{csv: person.csv}}
-    head: {{marker: hat}}
-""",
-    )
+    path = one_human(tmp_path, "head: {marker: hat}")
     problem = problem_at(problems_of(path), "humans[0].head.marker")
     assert "marker 'hat' is not in the trace" in problem.message
 
