@@ -45,6 +45,7 @@ from ergsim.robot.body import Body
 from ergsim.robot.perturbation import PlantDescription, perturbed_inertials
 from ergsim.safety import SafetyLayer
 from ergsim.safety.cbf import BarrierFilter, BarrierQP
+from ergsim.safety.cbf_torque import TorqueBarrierFilter, TorqueBarrierParameters
 from ergsim.safety.nf_only import NavigationFieldOnly
 from ergsim.safety.nominal import NominalMotion
 from ergsim.safety.ssm import SpeedSeparationMonitor, SSMParameters
@@ -121,6 +122,7 @@ class World:
         perceived = {o.name: o for o in environment.perceived_obstacles} if environment is not None else {}
         true_obstacles = (*self.static_obstacles, *(environment.true_obstacles if environment is not None else ()))
         governor = build_safety_layer(self, tuple(perceived.values()))
+        torque_filter = build_torque_filter(self, tuple(perceived.values()))
         return Episode(
             world=self,
             controller=PDGravity(self.robot, scenario.robot.kp, scenario.robot.kd),
@@ -132,6 +134,7 @@ class World:
             environment=environment,
             torque_interface=build_torque_interface(scenario, self.control_period),
             sensing=build_sensing(scenario, self.control_period),
+            torque_filter=torque_filter,
         )
 
 
@@ -145,7 +148,8 @@ class Episode:
     its perceived obstacle (for the perceived clearances). ``torque_interface`` and ``sensing``:
     the simulated robot's (None: the command reaches the joints, the state is measured exactly).
     ``governor`` is the scenario's safety layer (the ERG, or ``safety.method``'s alternative;
-    None for ``none``).
+    None for ``none`` and ``cbf_torque``). ``torque_filter``: the torque-level CBF between PD+g and
+    the plant (``cbf_torque``), else None.
     """
 
     world: World
@@ -158,6 +162,7 @@ class Episode:
     environment: Environment | None = None
     torque_interface: TorqueInterface | None = None
     sensing: Sensing | None = None
+    torque_filter: TorqueBarrierFilter | None = None
 
 
 def build_limits(scenario: Scenario) -> PandaLimits:
@@ -324,10 +329,11 @@ def build_governor(world: World, perceived: tuple[ObstacleConstraint, ...]) -> G
 
 def build_safety_layer(world: World, perceived: tuple[ObstacleConstraint, ...]) -> SafetyLayer | None:
     """The scenario's safety layer (``safety.method``, :mod:`ergsim.safety`) over the world's
-    static obstacles and a run's perceived ones; None for ``none`` (q_v = q_r)."""
+    static obstacles and a run's perceived ones; None for ``none`` (q_v = q_r) and ``cbf_torque``
+    (no governor: :func:`build_torque_filter`)."""
     scenario = world.scenario
     method = scenario.safety_method
-    if method == "none":
+    if method in ("none", "cbf_torque"):
         return None
     if method == "erg":
         return build_governor(world, perceived)
@@ -347,6 +353,19 @@ def build_safety_layer(world: World, perceived: tuple[ObstacleConstraint, ...]) 
     cbf = safety.cbf
     qp = BarrierQP(world.limits, cbf.gamma, cbf.joint_margin, cbf.max_iterations)
     return BarrierFilter(world.robot, obstacles, moving, nominal, qp, rate)
+
+
+def build_torque_filter(world: World, perceived: tuple[ObstacleConstraint, ...]) -> TorqueBarrierFilter | None:
+    """The torque-level CBF of ``safety.method: cbf_torque`` over the world's static obstacles and
+    a run's perceived ones (:mod:`ergsim.safety.cbf_torque`), at the control rate; else None."""
+    scenario = world.scenario
+    if scenario.safety_method != "cbf_torque":
+        return None
+    spec = scenario.safety.cbf_torque
+    parameters = TorqueBarrierParameters(**dataclasses.asdict(spec))
+    obstacles = (*world.static_obstacles, *perceived)
+    moving = [False] * len(world.static_obstacles) + [True] * len(perceived)
+    return TorqueBarrierFilter(world.robot, world.limits, obstacles, moving, parameters, scenario.rates.control)
 
 
 def build_world(scenario: Scenario) -> World:
@@ -373,6 +392,7 @@ def build_world(scenario: Scenario) -> World:
         build_governor(world, ())  # its parameter checks, once, before any run
     if scenario.safety_method not in ("erg", "none"):
         build_safety_layer(world, ())  # the same for the alternative layers
+        build_torque_filter(world, ())
     return world
 
 
@@ -411,8 +431,8 @@ def plant_record(world: World) -> dict[str, str] | None:
 
 
 def closed_loop(episode: Episode, plant: PyBulletPlant) -> ClosedLoop:
-    """The closed loop of one run: ``episode``'s governor, controller, reference and
-    environment around ``plant``, with the scenario's ``halt_on_reflex``, q_v from q0."""
+    """The closed loop of one run: ``episode``'s governor (or torque filter), controller, reference
+    and environment around ``plant``, with the scenario's ``halt_on_reflex``, q_v from q0."""
     scenario = episode.world.scenario
     return ClosedLoop(
         plant,
@@ -422,6 +442,7 @@ def closed_loop(episode: Episode, plant: PyBulletPlant) -> ClosedLoop:
         halt_on_reflex=scenario.robot.halt_on_reflex,
         environment=episode.environment,
         q_v0=scenario.robot.q0,
+        torque_filter=episode.torque_filter,
     )
 
 

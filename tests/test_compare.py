@@ -72,7 +72,10 @@ def test_bad_method_names_and_parameters_exit_2(tmp_path):
     assert "safety.cbf.gamma: must be > 0, got -1" in result.output
     result = invoke("run", wall, "--set", "safety.method=barrier", "-o", tmp_path / "out")
     assert result.exit_code == 2
-    assert "safety.method: must be 'erg' or 'nf_only' or 'ssm' or 'cbf' or 'none', got 'barrier'" in result.output
+    assert (
+        "safety.method: must be 'erg' or 'nf_only' or 'ssm' or 'cbf' or 'cbf_torque' or 'none', got 'barrier'"
+        in result.output
+    )
     result = invoke("validate", wall, "--set", "safety.ssm.reaction_tme=0.1")
     assert result.exit_code == 2
     assert "did you mean 'reaction_time'?" in result.output

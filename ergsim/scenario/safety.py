@@ -1,7 +1,8 @@
 """The ``safety`` section: which safety layer shapes the applied reference q_v (:mod:`ergsim.safety`).
 
 ``method`` picks one of ``erg`` (the default: the ERG of the ``erg`` section), ``nf_only``,
-``ssm``, ``cbf`` or ``none``; each method's parameters are a subsection of the same name, every
+``ssm``, ``cbf``, ``cbf_torque`` (a torque filter between PD + g and the robot instead of a
+layer that shapes q_v) or ``none``; each method's parameters are a subsection of the same name, every
 key with a default, so ``--set safety.method=ssm`` is a complete scenario. ``none`` is what
 ``erg.enabled: false`` has always meant (q_v = q_r), and ``erg.enabled: false`` with the default
 method still means it. ``speed_scale`` and ``acceleration_scale`` shape the nominal motion
@@ -12,10 +13,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-from ergsim.scenario.base import Check, Integer, Number, Positive, Rule, Spec, Text, key, spec
+from ergsim.scenario.base import Check, Flag, Integer, Number, Positive, Rule, Spec, Text, key, spec
 
 #: The safety layers a scenario can choose (:data:`ergsim.safety.METHODS` builds them).
-METHODS = ("erg", "nf_only", "ssm", "cbf", "none")
+METHODS = ("erg", "nf_only", "ssm", "cbf", "cbf_torque", "none")
 
 
 @spec
@@ -68,10 +69,35 @@ class CBFSpec(Spec):
 
 
 @spec
+class CBFTorqueSpec(Spec):
+    """The torque-level CBF filter between PD + g and the robot (:mod:`ergsim.safety.cbf_torque`)."""
+
+    alpha1: Positive = key("1/s, α₁ of the second-order barriers ḧ + α₁ ḣ + α₀ h ≥ 0 (collisions, joint range)", 20.0)
+    alpha0: Positive = key("1/s², α₀ of the same (alpha1² ≥ 4 alpha0: real roots, no overshoot)", 100.0)
+    velocity_rate: Positive = key("1/s, γ_v of the first-order joint and end-effector speed barriers", 50.0)
+    joint_margin: Number(ge=0) = key("rad, the joint-range barriers' margin from q_min and q_max", 0.05)
+    speed_margin: Number(ge=0, lt=1) = key(
+        "the share of Franka's joint and end-effector speed limits the speed barriers keep free", 0.05
+    )
+    ee_speed: Flag = key("whether the end-effector linear and angular speed barriers are on", True)
+    max_iterations: Integer(ge=1) = key(
+        "proxsuite's iteration limit per QP (not solved: the relaxed QP's least-violation torque)", 100
+    )
+
+    def problems(self, check: Check) -> Iterator[Rule]:
+        if self.ok("alpha1") and self.ok("alpha0") and self.alpha1**2 < 4.0 * self.alpha0:
+            yield (
+                ("alpha0",),
+                f"must be at most alpha1²/4 = {self.alpha1**2 / 4:g} (got {self.alpha0:g}): with complex roots "
+                "the barrier overshoots below 0",
+            )
+
+
+@spec
 class SafetySpec(Spec):
     """The safety layer between q_r and PD + g."""
 
-    method: Text(choices=METHODS) = key("erg, nf_only, ssm, cbf or none (q_v = q_r)", "erg")
+    method: Text(choices=METHODS) = key("erg, nf_only, ssm, cbf, cbf_torque or none (q_v = q_r)", "erg")
     speed_scale: Positive = key("SSM and CBF: the nominal motion's joint speeds as a share of Franka's limits", 0.5)
     acceleration_scale: Positive = key(
         "SSM and CBF: the nominal motion's joint accelerations as a share of Franka's limits", 0.25
@@ -79,6 +105,7 @@ class SafetySpec(Spec):
     nf_only: NFOnlySpec = key("the navigation field alone", {})
     ssm: SSMSpec = key("speed and separation monitoring", {})
     cbf: CBFSpec = key("the CBF-QP filter", {})
+    cbf_torque: CBFTorqueSpec = key("the torque-level CBF filter", {})
 
     def problems(self, check: Check) -> Iterator[Rule]:
         for name in ("speed_scale", "acceleration_scale"):

@@ -5,7 +5,9 @@ One control tick at t_k = k / f_control:
        obstacles, perception, IK), if any;
     2. on ERG ticks (every f_control / f_erg control ticks) update q_v from q_r(t_k) and the
        measured state; without an ERG, q_v = q_r(t_k);
-    3. τ = PD+g(q, q̇, q_v), eq. (9), on the measured state;
+    3. τ = PD+g(q, q̇, q_v), eq. (9), on the measured state; with a torque filter (the
+       torque-level CBF, :mod:`ergsim.safety.cbf_torque`) τ is filtered on the measured state
+       every control tick, and its record goes to the observers as an ERG tick's does;
     4. step the plant with τ (its torque interface, saturation at τ_max and friction there).
 Observers see every control tick and every ERG tick; the loop itself keeps nothing but the
 current state (the plant's, and the applied reference q_v it holds between ERG ticks), so long
@@ -58,6 +60,15 @@ class Environment(Protocol):
     def update(self, k: int, t: float) -> None: ...
 
 
+class TorqueFilter(Protocol):
+    """A safety layer between PD+g and the plant: every control tick, the torque to send for the
+    nominal one, and the tick's record for the observers (its ``q_v`` is q_r: no governor)."""
+
+    def filter(
+        self, t: float, q: np.ndarray, dq: np.ndarray, q_r: np.ndarray, tau: np.ndarray
+    ) -> tuple[np.ndarray, GovernorStep]: ...
+
+
 class Observer(Protocol):
     def on_control(self, tick: ControlTick) -> None: ...
     def on_erg(self, t: float, step: GovernorStep) -> None: ...
@@ -75,6 +86,7 @@ class ClosedLoop:
         halt_on_reflex: stop at the first reflex, as the real robot does.
         environment: updated at the start of every tick (moving obstacles, perception, IK).
         q_v0: the applied reference at the start (rad; default the plant's initial q).
+        torque_filter: filters PD+g's torque every control tick (None: sent as it is).
 
     Attributes:
         q_v: the applied reference now held (rad): the loop's own state besides the plant's.
@@ -89,12 +101,14 @@ class ClosedLoop:
         halt_on_reflex: bool = False,
         environment: Environment | None = None,
         q_v0: np.ndarray | None = None,
+        torque_filter: TorqueFilter | None = None,
     ) -> None:
         self.plant = plant
         self.environment = environment
         self.controller = controller
         self.reference = reference
         self.governor = governor
+        self.torque_filter = torque_filter
         self.halt_on_reflex = halt_on_reflex
         self.erg_every = 1
         if governor is not None:
@@ -120,6 +134,7 @@ class ClosedLoop:
         plant = self.plant
         n_ticks = round(duration / plant.dt)
         governor = self.governor
+        torque_filter = self.torque_filter
         q_v = self.q_v
         for _ in range(n_ticks):
             k = self.k
@@ -137,6 +152,10 @@ class ClosedLoop:
                 for observer in observers:
                     observer.on_erg(t, step)
             tau_cmd = self.controller.torque(q_m, dq_m, q_v)
+            if torque_filter is not None:
+                tau_cmd, step = torque_filter.filter(t, q_m, dq_m, q_r, tau_cmd)
+                for observer in observers:
+                    observer.on_erg(t, step)
             tau_applied, reflexes = plant.step(tau_cmd)
             self.k += 1
             tick = ControlTick(k, t, q, dq, q_r, q_v, tau_cmd, tau_applied, reflexes, plant.last_ee_twist, q_m, dq_m)
