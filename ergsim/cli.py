@@ -466,6 +466,13 @@ def _print_replay_table(results: list[dict]) -> int:
     help="The ERG kernel: the scenario's erg.kernel (auto), native, python, or both side by side with their ratio.",
 )
 @click.option(
+    "--methods",
+    default=None,
+    metavar="LIST",
+    help="Safety layers to time on each scenario (safety.method, comma-separated, e.g. erg,cbf,cbf_torque); "
+    "default: each scenario's own.",
+)
+@click.option(
     "--sweep",
     "sweep_cases",
     type=click.IntRange(min=1),
@@ -479,70 +486,104 @@ def bench(
     duration: float | None,
     overrides: tuple[str, ...],
     kernel: str,
+    methods: str | None,
     sweep_cases: int | None,
 ):
-    """ERG tick time per scenario (mean, std, p50, p99, max in ms), like the paper's Fig. 14.
+    """Safety-layer tick time per scenario (mean, std, p50, p99, max in ms), like the paper's Fig. 14.
 
-    Runs each scenario's closed loop without writing a log, with one kernel or both (--kernel
-    both: the ratio python / native per part), and measures the machine's floor in the same run:
-    a 100-step rollout of bare Pinocchio calls (gravity + aba per step) from C++. Default: every
-    scenario in scenarios/ whose ERG is enabled. With --sweep, cases per minute of a small sweep
-    with each executor (local processes, a local Ray instance) and 1 or 2 workers instead.
+    Runs each scenario's closed loop without writing a log and times every tick of its safety
+    layer: the ERG (split into its parts; with one kernel or both, --kernel both: the ratio
+    python / native per part) or, with --methods, each layer named (nf_only, ssm, cbf,
+    cbf_torque: their total per tick, at their own rate). For the ERG it measures the machine's
+    floor in the same run: a 100-step rollout of bare Pinocchio calls (gravity + aba per step)
+    from C++. Default: every scenario in scenarios/ with a safety layer. With --sweep, cases per
+    minute of a small sweep with each executor (local processes, a local Ray instance) and 1 or
+    2 workers instead.
 
     \b
     Examples:
       ergsim bench
       ergsim bench scenarios/exp6_human_follow_reference.yaml --kernel both
+      ergsim bench scenarios/exp3_wall_with_dsm.yaml --methods erg,nf_only,ssm,cbf,cbf_torque
       ergsim bench scenarios/exp1_obstacle_free.yaml --duration 3 --set rates.erg=1000
       ergsim bench --sweep 8
     """
     if sweep_cases is not None:
         return _bench_sweeps(sweep_cases, duration or 1.0)
-    from ergsim.bench import PARTS, bench_scenario, floor_ms
+    from ergsim.bench import floor_ms
     from ergsim.summary import TickStats
 
     paths = list(scenarios) or sorted(Path("scenarios").glob("*.yaml"))
     if not paths:
         _fail("no scenario given and none found in scenarios/")
+    layers: list[str | None] = [None]
+    if methods is not None:
+        from ergsim.compare import parse_methods
+
+        try:
+            layers = [m for m in parse_methods(methods) if m != "none"]
+        except ValueError as error:
+            _fail(f"--methods: {error}")
+        if not layers:
+            _fail("--methods: none has no layer to time")
     kernels = ["python", "native"] if kernel == "both" else [kernel]
-    runs = {k: [s for s in _load(paths, (*overrides, f"erg.kernel={k}"), quiet=True) if s.erg.enabled] for k in kernels}
+    plan = []  # every scenario and layer validated before the first runs
+    for layer in layers:
+        chosen = () if layer is None else (f"safety.method={layer}",)
+        loaded = {k: _load(paths, (*overrides, *chosen, f"erg.kernel={k}"), quiet=True) for k in kernels}
+        plan.extend((index, layer, {k: loaded[k][index] for k in kernels}) for index in range(len(paths)))
+    plan.sort(key=lambda entry: entry[0])  # scenario by scenario, its layers in the order given
     click.echo(
-        f"{'scenario':<28}{'kernel':<8}{'part':<12}{'mean':>8}{'std':>8}{'p50':>8}{'p99':>8}{'max':>8}  ms per ERG tick"
+        f"{'scenario':<28}{'layer':<12}{'part':<12}{'mean':>8}{'std':>8}{'p50':>8}{'p99':>8}{'max':>8}  ms per tick"
     )
-    for index, scenario in enumerate(runs[kernels[0]]):
-        results = {}
-        for k in kernels:
-            result = bench_scenario(runs[k][index], duration)
-            results[k] = result
-            if not len(result.ticks_ms["total"]):
-                click.echo(f"{scenario.name:<28}{result.kernel:<8}no ERG tick in {result.sim_time:g} s")
-                continue
-            for part in PARTS:
-                stats = result.stats(part)
-                label = scenario.name if part == PARTS[0] and k == kernels[0] else ""
-                kernel_label = result.kernel if part == PARTS[0] else ""
-                click.echo(
-                    f"{label:<28}{kernel_label:<8}{part:<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
-                    f"{stats.p99:8.3f}{stats.max:8.3f}"
-                )
-            ticks = len(result.ticks_ms["total"])
-            click.echo(
-                f"{'':<36}{ticks} ticks, {result.sim_time:g} s simulated in {result.wall_time:.2f} s "
-                f"({result.sim_time / result.wall_time:.2f}x real time)"
-            )
-        if len(results) == 2 and all(len(r.ticks_ms["total"]) for r in results.values()):
-            python, native = results["python"], results["native"]
-            for part in ("nf", "prediction", "safeguard", "total"):
-                fast, slow = native.stats(part), python.stats(part)
-                ratio = [a / b if b > 0 else float("nan") for a, b in ((slow.mean, fast.mean), (slow.p50, fast.p50))]
-                click.echo(f"{'':<28}{'ratio':<8}{part:<12}{ratio[0]:8.1f}{'':8}{ratio[1]:8.1f}  python / native")
+    for _, _, runs in plan:
+        scenario = runs[kernels[0]]
+        if scenario.safety_method == "none":
+            continue
+        _bench_layer(scenario, runs, kernels if scenario.safety_method == "erg" else kernels[:1], duration)
         floor = floor_ms(scenario)
         if floor is not None:
             stats = TickStats.of(floor)
             click.echo(
-                f"{'':<28}{'floor':<8}{'100 steps':<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
+                f"{'':<28}{'floor':<12}{'100 steps':<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
                 f"{stats.p99:8.3f}{stats.max:8.3f}  bare aba + gravity rollout, C++"
             )
+
+
+def _bench_layer(scenario, runs: dict, kernels: list[str], duration: float | None) -> None:
+    """The lines of one scenario and layer (both kernels and their ratio for the ERG's ``both``)."""
+    from ergsim.bench import PARTS, bench_scenario
+
+    results = {}
+    for k in kernels:
+        result = bench_scenario(runs[k], duration)
+        results[k] = result
+        if not len(result.ticks_ms["total"]):
+            what = "ERG" if result.method == "erg" else result.method
+            click.echo(f"{scenario.name:<28}{result.label:<12}no {what} tick in {result.sim_time:g} s")
+            continue
+        shown = [part for part in PARTS if result.stats(part) is not None]
+        for part in shown:
+            stats = result.stats(part)
+            label = scenario.name if part == shown[0] and k == kernels[0] else ""
+            layer_label = result.label if part == shown[0] else ""
+            click.echo(
+                f"{label:<28}{layer_label:<12}{part:<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
+                f"{stats.p99:8.3f}{stats.max:8.3f}"
+            )
+        ticks = len(result.ticks_ms["total"])
+        load = result.stats("total").mean * result.rate_hz / 1e3
+        click.echo(
+            f"{'':<40}{ticks} ticks at {result.rate_hz:g} Hz ({load:.3f} s of layer per simulated s), "
+            f"{result.sim_time:g} s simulated in {result.wall_time:.2f} s "
+            f"({result.sim_time / result.wall_time:.2f}x real time)"
+        )
+    if len(results) == 2 and all(len(r.ticks_ms["total"]) for r in results.values()):
+        python, native = results["python"], results["native"]
+        for part in ("nf", "prediction", "safeguard", "total"):
+            fast, slow = native.stats(part), python.stats(part)
+            ratio = [a / b if b > 0 else float("nan") for a, b in ((slow.mean, fast.mean), (slow.p50, fast.p50))]
+            click.echo(f"{'':<28}{'ratio':<12}{part:<12}{ratio[0]:8.1f}{'':8}{ratio[1]:8.1f}  python / native")
 
 
 def _bench_sweeps(cases: int, duration: float) -> None:
@@ -799,7 +840,7 @@ def sweep(
 @main.command()
 @click.argument("scenarios", nargs=-1, type=click.Path(path_type=Path, dir_okay=False))
 @click.option(
-    "--methods", default="erg,ssm,cbf,nf_only,none", show_default=True,
+    "--methods", default="erg,nf_only,ssm,cbf,cbf_torque,none", show_default=True,
     help="Safety layers to compare (safety.method), comma-separated.",
 )  # fmt: skip
 @click.option(
@@ -816,6 +857,18 @@ def sweep(
 @click.option("--resume", is_flag=True, help="Keep the finished runs of an interrupted comparison; run the rest.")
 @click.option("--force", is_flag=True, help="Start over in a folder that holds an earlier comparison's rows.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress lines.")
+@click.option(
+    "--bench/--no-bench", default=True, show_default=True,
+    help="After the runs, time each scenario's layers with ergsim bench, one at a time (the tables' runtime column).",
+)  # fmt: skip
+@click.option(
+    "--bench-duration", type=click.FloatRange(min=0, min_open=True), default=None,
+    help="Simulated s per bench (default: the whole scenario).",
+)  # fmt: skip
+@click.option(
+    "--bench-scenes", type=click.IntRange(min=0), default=3, show_default=True,
+    help="How many of the random scenes to bench per method.",
+)  # fmt: skip
 def compare(
     scenarios: tuple[Path, ...],
     methods: str,
@@ -827,13 +880,18 @@ def compare(
     resume: bool,
     force: bool,
     quiet: bool,
+    bench: bool,
+    bench_duration: float | None,
+    bench_scenes: int,
 ):
-    """Run each scenario with each safety layer (erg, ssm, cbf, nf_only, none) and print a table
-    per scenario: violations, clearances, limits, time to reach, speed near people, tick times.
+    """Run each scenario with each safety layer (erg, nf_only, ssm, cbf, cbf_torque, none) and print
+    a table per scenario: violations, clearances, limits, time to reach, speed near people, and
+    the layer's tick time measured by ``ergsim bench`` in the same session.
 
-    Writes OUTPUT/rows.parquet, OUTPUT/logs/<scenario>_<method>/, OUTPUT/table.md and the
-    methods' least clearance and end-effector speed overlaid (safety_comparison.png) and their
-    clearances in OUTPUT/figures/<scenario>/. Exits 1 if a run failed, 2 for bad input.
+    Writes OUTPUT/rows.parquet, OUTPUT/logs/<scenario>_<method>/, OUTPUT/table.md, the bench's
+    numbers with the machine (OUTPUT/bench.json) and the methods' least clearance and
+    end-effector speed overlaid (safety_comparison.png) and their clearances in
+    OUTPUT/figures/<scenario>/. Exits 1 if a run failed, 2 for bad input.
 
     \b
     Examples:
@@ -843,7 +901,12 @@ def compare(
     """
     from ergsim.compare import compare_command
 
-    sys.exit(compare_command(list(scenarios), methods, overrides, output, jobs, scenes, seed, resume, force, quiet))
+    sys.exit(
+        compare_command(
+            list(scenarios), methods, overrides, output, jobs, scenes, seed, resume, force, quiet,
+            bench, bench_duration, bench_scenes,
+        )
+    )  # fmt: skip
 
 
 def entry() -> None:

@@ -10,7 +10,12 @@ the campaign (:mod:`ergsim.campaign`) can be added as one more group, whose tabl
 over its scenes.
 
 The table per scenario (:data:`COLUMNS`) comes from the summary's metrics (:mod:`ergsim.summary`)
-and the columns :func:`derive` adds over the scenario's static obstacles and people.
+and the columns :func:`derive` adds over the scenario's static obstacles and people, and its
+runtime column from ``ergsim bench`` (:func:`ergsim.bench.bench_scenario`) run in the same
+session after the comparison's runs, one (scenario, method) at a time (:func:`bench_rows`): the
+median wall time of the layer's tick and the rate it ticks at (the layers that shape q_v at
+``rates.erg``, the torque filter at ``rates.control``), so that the numbers of one table come
+from one tool on one machine, measured without the other runs competing for its cores.
 """
 
 from __future__ import annotations
@@ -44,9 +49,11 @@ COLUMNS: tuple[tuple[str, str, float], ...] = (
     ("ee speed near people, mean (m/s)", "human.near_mean_ee_speed", 1.0),
     ("ee speed near people, max (m/s)", "human.near_max_ee_speed", 1.0),
     ("time near people (s)", "human.near_time_s", 1.0),
-    ("tick p50 (ms)", "erg_compute_ms.p50", 1.0),
-    ("tick p99 (ms)", "erg_compute_ms.p99", 1.0),
+    ("tick p50, bench (ms @ rate)", "bench_tick", 1.0),
 )
+
+#: The bench's columns added to a row (:func:`bench_rows`): the layer's tick (ms) and rate (Hz).
+BENCH_COLUMNS = ("bench_tick_p50_ms", "bench_tick_p99_ms", "bench_rate_hz")
 
 
 def parse_methods(text: str) -> list[str]:
@@ -133,6 +140,78 @@ def derive(case: Case, row: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def bench_rows(
+    rows: list[dict[str, Any]],
+    cases: Sequence[Case],
+    duration: float | None = None,
+    campaign_scenes: int = 3,
+    report: Any = None,
+) -> list[dict[str, Any]]:
+    """Time each (scenario, method) of ``cases`` with ``ergsim bench``'s :func:`bench_scenario`
+    (for ``duration`` s, default the whole scenario; of the campaign's scenes, the first
+    ``campaign_scenes``), one after the other, and add :data:`BENCH_COLUMNS` to the matching
+    ``rows``; ``none`` has no layer to time. Returns one record per bench (the full statistics)."""
+    from ergsim.bench import bench_scenario
+    from ergsim.scenario import scenario_from_document
+
+    by_key = {(row.get("group"), row.get("scenario"), row.get("method")): row for row in rows}
+    scenes: dict[str, list[str]] = {}
+    records = []
+    for case in cases:
+        method, scenario_name = case.params["method"], case.params["scenario"]
+        key = (case.params["group"], scenario_name, method)
+        if method == "none" or key not in by_key:
+            continue
+        if case.params["group"] == "campaign":
+            chosen = scenes.setdefault(method, [])
+            if scenario_name not in chosen and len(chosen) >= campaign_scenes:
+                continue
+            chosen.append(scenario_name)
+        scenario = scenario_from_document(case.document, case.source)
+        result = bench_scenario(scenario, duration)
+        stats = result.stats("total")
+        row = by_key[key]
+        if stats is not None:
+            row.update(bench_tick_p50_ms=stats.p50, bench_tick_p99_ms=stats.p99, bench_rate_hz=result.rate_hz)
+        records.append(
+            {
+                "scenario": scenario_name,
+                "method": method,
+                "rate_hz": result.rate_hz,
+                "ticks": len(result.ticks_ms["total"]),
+                "sim_time_s": result.sim_time,
+                "wall_time_s": result.wall_time,
+                **({f"tick_{k}_ms": v for k, v in stats.to_json().items()} if stats is not None else {}),
+            }
+        )
+        if report is not None and stats is not None:
+            report(f"bench {case.name}: tick p50 {stats.p50:.3f} ms at {result.rate_hz:g} Hz")
+    return records
+
+
+def _machine() -> dict[str, Any]:
+    """Where the bench ran: host, CPU count, load averages (1, 5, 15 min) and the commit, if known."""
+    import os
+    import platform
+    import subprocess
+
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True, timeout=10,
+            cwd=Path(__file__).resolve().parent,
+        ).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    load = os.getloadavg() if hasattr(os, "getloadavg") else None
+    return {"host": platform.node(), "cpus": os.cpu_count(), "load": load, "commit": commit}
+
+
+def _bench_cell(p50: Any, rate: Any) -> str:
+    if p50 is None or rate is None or (isinstance(p50, float) and not math.isfinite(p50)):
+        return "–"
+    return f"{p50:.3g} @ {rate:g} Hz"
+
+
 def _cell(value: Any, scale: float) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "–"
@@ -145,13 +224,20 @@ def _cell(value: Any, scale: float) -> str:
 
 def scenario_table(rows: Sequence[dict[str, Any]]) -> str:
     """The markdown table of one scenario's rows: one line per method."""
-    columns = [c for c in COLUMNS if any(row.get(c[1]) is not None for row in rows)]
+    present = {c[1]: any(row.get(c[1]) is not None for row in rows) for c in COLUMNS}
+    present["bench_tick"] = any(row.get("bench_tick_p50_ms") is not None for row in rows)
+    columns = [c for c in COLUMNS if present[c[1]]]
     lines = [
         "| method | status | " + " | ".join(header for header, _, _ in columns) + " |",
         "| --- | --- |" + " --- |" * len(columns),
     ]
     for row in rows:
-        cells = [_cell(row.get(column), scale) for _, column, scale in columns]
+        cells = [
+            _bench_cell(row.get("bench_tick_p50_ms"), row.get("bench_rate_hz"))
+            if column == "bench_tick"
+            else _cell(row.get(column), scale)
+            for _, column, scale in columns
+        ]
         lines.append(f"| {row['method']} | {row.get('status')} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -160,11 +246,12 @@ def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
     """Per method over the random scenes: runs, violations beyond :data:`VIOLATION_TOLERANCE`
     (segment model and meshes), the worst, limits exceeded, the scenes whose robot settled (a
     time to reach: q came and stayed within 0.02 rad of where q_v ended) and the median time
-    to reach, the median least clearance and the tick times."""
+    to reach, the median least clearance and the bench's tick (the median of the benched
+    scenes' medians, and the rate)."""
     lines = [
         "| method | scenes | failed | violations | worst violation (mm) | mesh violations | runs exceeding a limit "
-        "| settled | median time to reach (s) | median least clearance (mm) | tick p50 (ms) | tick p99 (ms) |",
-        "| --- |" + " --- |" * 11,
+        "| settled | median time to reach (s) | median least clearance (mm) | tick p50, bench (ms @ rate) |",
+        "| --- |" + " --- |" * 10,
     ]
     for method in dict.fromkeys(row["method"] for row in rows):
         mine = [r for r in rows if r["method"] == method]
@@ -173,8 +260,8 @@ def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
         meshes = [-(r["least_mesh_clearance"]) for r in done if r.get("least_mesh_clearance") is not None]
         reached = [r["time_to_reach_s"] for r in done if r.get("time_to_reach_s") is not None]
         clearances = [r["least_clearance"] for r in done if r.get("least_clearance") is not None]
-        p50 = [r["erg_compute_ms.p50"] for r in done if r.get("erg_compute_ms.p50") is not None]
-        p99 = [r["erg_compute_ms.p99"] for r in done if r.get("erg_compute_ms.p99") is not None]
+        p50 = [r["bench_tick_p50_ms"] for r in done if r.get("bench_tick_p50_ms") is not None]
+        rates = [r["bench_rate_hz"] for r in done if r.get("bench_rate_hz") is not None]
         cells = [
             len(mine),
             sum(r.get("status") != "completed" for r in mine),
@@ -185,8 +272,7 @@ def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
             len(reached),
             _cell(float(np.median(reached)) if reached else None, 1.0),
             _cell(float(np.median(clearances)) if clearances else None, 1e3),
-            _cell(float(np.median(p50)) if p50 else None, 1.0),
-            _cell(float(np.median(p99)) if p99 else None, 1.0),
+            _bench_cell(float(np.median(p50)) if p50 else None, rates[0] if len(set(rates)) == 1 else None),
         ]
         lines.append(f"| {method} | " + " | ".join(str(c) for c in cells) + " |")
     return "\n".join(lines)
@@ -233,6 +319,9 @@ def compare_command(
     resume: bool,
     force: bool,
     quiet: bool,
+    bench: bool = True,
+    bench_duration: float | None = None,
+    bench_scenes: int = 3,
 ) -> int:
     """What ``ergsim compare`` does; its exit code (2 for bad input, 1 if a run failed)."""
     import sys
@@ -274,7 +363,20 @@ def compare_command(
                 title=f"compare {name}", manifest=manifest, quiet=quiet, derive=derive,
             )
         )  # fmt: skip
-    text = []
+    if bench:
+        import json
+
+        every_case = [case for _, cases, _ in groups for case in cases]
+        echo = None if quiet else (lambda line: click.echo(line, err=True))
+        records = bench_rows(rows, every_case, bench_duration, bench_scenes, echo)
+        document = {"ergsim": ergsim.__version__, "machine": _machine(), "benches": records}  # load after the benches
+        (output / "bench.json").write_text(json.dumps(document, indent=1), encoding="utf-8")
+    machine = _machine()
+    text = [
+        f"ergsim compare, ergsim {ergsim.__version__} at commit {machine['commit'] or 'unknown'} on {machine['host']} "
+        f"({machine['cpus']} CPUs, load {', '.join(f'{x:.2f}' for x in machine['load'] or ())}); "
+        f"{len(methods)} method(s), {len(rows)} run(s)\n"
+    ]
     for group, table in tables(rows):
         text.append(f"## {group}\n\n{table}\n")
     report = "\n".join(text)

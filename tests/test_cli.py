@@ -154,7 +154,7 @@ def test_bench_prints_tick_times(tmp_path):
     result = invoke("bench", short_scenario(tmp_path), "--duration", "0.2", "--kernel", "python")
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
-    assert lines[0].split()[:8] == ["scenario", "kernel", "part", "mean", "std", "p50", "p99", "max"]
+    assert lines[0].split()[:8] == ["scenario", "layer", "part", "mean", "std", "p50", "p99", "max"]
     assert lines[1].split()[:3] == ["short", "python", "nf"]
     assert any(line.split()[0] == "total" for line in lines[2:])
     assert "20 ticks" in result.output

@@ -60,6 +60,19 @@ def test_compare_writes_a_table_per_scenario_with_every_methods_row(tmp_path):
     by_method = {r["method"]: r for r in rows if r["scenario"] == "wall"}
     assert by_method["none"]["limits_exceeded"] != "–"
     assert by_method["erg"]["static_violation"] == 0.0
+    # The runtime column comes from ergsim bench, run after the comparison: every layer at its rate.
+    assert "tick p50, bench (ms @ rate)" in table and table.startswith("ergsim compare, ergsim ")
+    section = table.split("## wall\n")[1].split("## ")[0]
+    lines = [line for line in section.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    wall_rows = {row.split(" | ")[0].strip("| "): row for row in lines}
+    assert "@ 1000 Hz" in wall_rows["cbf_torque"] and "@ 100 Hz" in wall_rows["erg"]
+    assert wall_rows["none"].rstrip(" |").endswith("–")
+    benches = json.loads((out / "bench.json").read_text())
+    assert {(b["scenario"], b["method"]) for b in benches["benches"]} == {
+        (s, m) for s in ("wall", "ball") for m in METHODS if m != "none"
+    }
+    assert all(b["tick_p50_ms"] > 0 and b["ticks"] > 0 for b in benches["benches"])
+    assert benches["machine"]["cpus"] >= 1
 
 
 def test_bad_method_names_and_parameters_exit_2(tmp_path):

@@ -83,8 +83,11 @@ not know.
 
 **The QP** (7 variables, one row per pair, 7 joint rows, 2 speed rows; rows in acceleration
 units mapped to τ by M⁻¹) is solved by proxsuite's dense ProxQP (Bambade et al., RSS 2022),
-warm-started from the previous solution, as :mod:`ergsim.safety.cbf` does (a tick where τ_nom is
-within the torque limits and meets every row is its own solution: the QP is not called). Rows whose
+warm-started from the previous tick's solution, as :mod:`ergsim.safety.cbf` does (a tick where
+τ_nom is within the torque limits and meets every row is its own solution: the QP is not
+called, and the next one starts cold; a warm start that does not solve in
+:data:`WARM_ITERATIONS` is retried cold, which measured faster than letting proxsuite go on
+from a far start: seconds, at its default inner limit, on a tick after a reference step). Rows whose
 gradient is zero (a segment the joints cannot move, the base's) are kept with no lower bound,
 so that the QP's size never changes. **Infeasible ticks**: when the QP is not solved (the
 torque limits cannot meet every barrier: a person closing faster than the arm can brake, or
@@ -135,6 +138,11 @@ RELAXATION_PULL = 1e-3
 #: proxsuite's absolute tolerance (its eps_abs; the rows reach several hundred in their units,
 #: so 1e-9 is below what double precision gives and the solver would run to its limit).
 SOLVER_TOLERANCE = 1e-7
+#: proxsuite's outer iterations for a warm start (a feasible QP of this size takes under 10;
+#: one that is not solved in these is solved cold, with ``max_iterations``).
+WARM_ITERATIONS = 20
+#: proxsuite's limit on inner iterations per outer one.
+INNER_ITERATIONS = 50
 #: What counts as a row met by proxsuite's solution, in the rows' units (m/s², rad/s²).
 FEASIBILITY_TOLERANCE = 1e-5
 #: proxsuite's "no bound".
@@ -363,6 +371,10 @@ class TorqueQP:
         qp.settings.eps_abs = SOLVER_TOLERANCE
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = int(self.parameters.max_iterations)
+        # Its inner loop's default limit (1500 per outer iteration) lets one hard tick take seconds.
+        qp.settings.max_iter_in = INNER_ITERATIONS
+        # H = M⁻¹ and the rows change every tick: equilibrate each problem, not only the first.
+        qp.settings.update_preconditioner = True
         if warm:
             qp.settings.initial_guess = proxqp.WARM_START_WITH_PREVIOUS_RESULT
 
@@ -425,6 +437,7 @@ class TorqueQP:
         if np.any(lower > upper):
             return None
         if np.all(np.abs(tau_nominal) <= self.tau_max) and self._met(C, lower, upper, tau_nominal):
+            self._qp = None  # the next QP starts cold: this tick's solution is not proxsuite's
             return np.array(tau_nominal, dtype=float)  # no row binds: the QP's solution, without the QP
         return self._solve(motion.minv, tau_nominal, C, lower, upper)
 
@@ -432,21 +445,22 @@ class TorqueQP:
         self, minv: np.ndarray, tau_nominal: np.ndarray, C: np.ndarray, lower: np.ndarray, upper: np.ndarray
     ) -> np.ndarray | None:
         gradient = -(minv @ tau_nominal)
-        for _ in range(2):  # warm, then cold
-            if self._qp is None:
-                self._qp = proxqp.dense.QP(self.n, 0, self.rows, True)
-                self._settings(self._qp, warm=True)
-                self._qp.init(minv, gradient, None, None, C, lower, upper, -self.tau_max, self.tau_max)
-            else:
-                self._qp.update(H=minv, g=gradient, C=C, l=lower, u=upper)
+        if self._qp is not None:  # warm, from the last tick's solution, with a short leash
+            self._qp.settings.max_iter = WARM_ITERATIONS
+            self._qp.update(H=minv, g=gradient, C=C, l=lower, u=upper)
             self._qp.solve()
-            solved = self._qp.results.info.status == proxqp.PROXQP_SOLVED
             tau = np.array(self._qp.results.x)
-            if solved and self._met(C, lower, upper, tau):
+            if self._qp.results.info.status == proxqp.PROXQP_SOLVED and self._met(C, lower, upper, tau):
                 return np.clip(tau, -self.tau_max, self.tau_max)
-            # Warm-started from an unsolved problem, proxsuite can spend far more iterations on
-            # the next one (see ergsim.safety.cbf): start cold.
-            self._qp = None
+        # Cold: proxsuite warm-started from a far or unsolved problem can take far longer.
+        self._qp = proxqp.dense.QP(self.n, 0, self.rows, True)
+        self._settings(self._qp, warm=True)
+        self._qp.init(minv, gradient, None, None, C, lower, upper, -self.tau_max, self.tau_max)
+        self._qp.solve()
+        tau = np.array(self._qp.results.x)
+        if self._qp.results.info.status == proxqp.PROXQP_SOLVED and self._met(C, lower, upper, tau):
+            return np.clip(tau, -self.tau_max, self.tau_max)
+        self._qp = None
         return None
 
     def solve_relaxed(self, tau_nominal: np.ndarray, motion: BodyMotion) -> tuple[np.ndarray, float] | None:
