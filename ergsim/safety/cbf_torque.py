@@ -69,17 +69,26 @@ next move (0 before the first). The condition assumes the part moves at that con
 relative degree 2 (the same α₁, α₀); the speed barriers q̄̇ ∓ q̇, q̄̇ = (1 − margin) q̇_max,
 of relative degree 1, q̈ ≤ γ_v (q̄̇ − q̇) and q̈ ≥ −γ_v (q̄̇ + q̇). Per joint they bound q̈_j:
 
-    l_j = max(−α₁ q̇_j − α₀ (q_j − q_min,j − δ_q),  −γ_v (q̄̇_j + q̇_j))
-    u_j = min(−α₁ q̇_j + α₀ (q_max,j − δ_q − q_j),   γ_v (q̄̇_j − q̇_j))
+    l_j = max(−α₁ q̇_j − α₀ (q_j − q_min,j − δ_q),  −γ_v (q̄̇_j + q̇_j),  −a_j)
+    u_j = min(−α₁ q̇_j + α₀ (q_max,j − δ_q − q_j),   γ_v (q̄̇_j − q̇_j),   a_j)
+
+with a = ``acceleration_scale`` · q̈_max, Franka's published joint acceleration limits
+(:data:`ergsim.robot.limits.DDQ_MAX`). Without them the filter passes PD + g's torque steps
+whole, and on a robot whose torque changes at most 1 Nm per tick (libfranka's rate limiter, the
+identified plant's) the torque that set a joint going cannot be taken back before the joint has
+run far past its speed limit (measured on Exp. 3's step to qB on the identified plant: joint 1
+at 13 rad/s; with them, 0.02 rad/s over joint 6's limit at worst).
 
 **End-effector speeds (3)**, Franka's other two reflexes: h_v = ½ (v̄² − ‖v_e‖²) with v_e =
 J_e q̇ and v̄ = (1 − margin) · 1.7 m/s, ḣ_v = −v_eᵀ (J_e q̈ + J̇_e q̇) ≥ −γ_v h_v, and the same
 for the angular speed ω_e (2.5 rad/s). Relative degree 1; on by default (``ee_speed``).
 
 **The torque limits** are proxsuite's box constraints: the filtered torque never exceeds
-τ_max, so Franka's torque reflex (on the command) cannot fire; what the robot's torque
-interface then does to it (the identified plant's filter, rate limit, delay) the filter does
-not know.
+τ_max, so Franka's torque reflex (on the command) cannot fire, and it changes by at most
+``torque_rate`` · T_s per tick (libfranka's rate limiter, 1000 Nm/s: a command that changes
+faster is cut by the robot's interface, and the barrier conditions the QP met would not be the
+ones the joints see). What the interface's low-pass filter and delay then do to it (the
+identified plant's), the filter does not know.
 
 **The QP** (7 variables, one row per pair, 7 joint rows, 2 speed rows; rows in acceleration
 units mapped to τ by M⁻¹) is solved by proxsuite's dense ProxQP (Bambade et al., RSS 2022),
@@ -118,7 +127,7 @@ from ergsim import checks
 from ergsim.erg.constraints import ObstacleConstraint
 from ergsim.erg.governor import GovernorStep, SafetyEvent
 from ergsim.errors import ParameterError
-from ergsim.robot.limits import PandaLimits
+from ergsim.robot.limits import DDQ_MAX, PandaLimits
 from ergsim.robot.model import RobotModel
 from ergsim.safety.pairs import GRADIENT_STEP
 
@@ -162,6 +171,10 @@ class TorqueBarrierParameters:
         joint_margin: δ_q of the joint-range barriers, rad.
         speed_margin: the share of Franka's joint and end-effector speed limits kept free.
         ee_speed: whether the end-effector speed barriers are on.
+        acceleration_scale: the share of Franka's joint acceleration limits q̈_max kept (None:
+            no acceleration bound).
+        torque_rate: Nm/s, the most the torque may change per second (libfranka's 1000: its
+            rate limiter's), a box on τ around the last tick's; None: no such bound.
         max_iterations: proxsuite's iteration limit per QP.
     """
 
@@ -171,9 +184,15 @@ class TorqueBarrierParameters:
     joint_margin: float = 0.05
     speed_margin: float = 0.05
     ee_speed: bool = True
+    acceleration_scale: float | None = 1.0
+    torque_rate: float | None = 1000.0
     max_iterations: int = 100
 
     def __post_init__(self) -> None:
+        if self.torque_rate is not None:
+            checks.positive("safety.cbf_torque.torque_rate", self.torque_rate)
+        if self.acceleration_scale is not None:
+            checks.positive("safety.cbf_torque.acceleration_scale", self.acceleration_scale)
         checks.positive("safety.cbf_torque.alpha1", self.alpha1)
         checks.positive("safety.cbf_torque.alpha0", self.alpha0)
         checks.positive("safety.cbf_torque.velocity_rate", self.velocity_rate)
@@ -191,11 +210,11 @@ class TorqueBarrierParameters:
             raise ParameterError("safety.cbf_torque.max_iterations", "must be at least 1")
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b over the last axis (broadcast): numpy's ``cross`` costs more than the products."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+#: The Levi-Civita symbol: (a × b)_i = ε_ijk a_j b_k (one einsum per batch of cross products;
+#: numpy's ``cross`` costs several times more on arrays this small).
+LEVI_CIVITA = np.zeros((3, 3, 3))
+LEVI_CIVITA[0, 1, 2] = LEVI_CIVITA[1, 2, 0] = LEVI_CIVITA[2, 0, 1] = 1.0
+LEVI_CIVITA[0, 2, 1] = LEVI_CIVITA[2, 1, 0] = LEVI_CIVITA[1, 0, 2] = -1.0
 
 
 class BodyMotion:
@@ -232,6 +251,8 @@ class BodyMotion:
         self.angular_drift = np.zeros(3)
         self.minv = np.zeros((n, n))
         self.nle = np.zeros(n)
+        self._left = np.zeros((2, count, 3))
+        self._right = np.zeros((2, count, 3))
 
     def compute(self, q: np.ndarray, dq: np.ndarray) -> None:
         model, data, n = self.model, self.data, self.n
@@ -246,12 +267,16 @@ class BodyMotion:
         linear, angular = jacobian[:3], jacobian[3:]
         masked = self.masks * dq
         omega = masked @ angular.T  # (P, 3): the angular velocity of each point's link
-        velocities = masked @ linear.T + _cross(omega, points)
+        velocities = masked @ linear.T + np.einsum("ijk,pj,pk->pi", LEVI_CIVITA, omega, points)
         self.velocities[:] = velocities
-        self.drifts[:] = masked @ rate[:3].T + _cross(masked @ rate[3:].T, points) + _cross(omega, velocities)
+        # p̈ = J̇_v q̇ + ω̇ × p + ω × ṗ (q̈ = 0), both cross products in one einsum.
+        self._left[0], self._left[1] = masked @ rate[3:].T, omega
+        self._right[0], self._right[1] = points, velocities
+        turned = np.einsum("ijk,spj,spk->pi", LEVI_CIVITA, self._left, self._right)
+        self.drifts[:] = masked @ rate[:3].T + turned
         # Column j of J_p: J_v e_j + (J_ω e_j) × p, for the joints that move p.
-        turned = _cross(angular.T[None], points[:, None, :]).transpose(0, 2, 1)
-        self.jacobians[:] = (linear[None] + turned) * self.masks[:, None, :]
+        crossed = np.einsum("ijk,jn,pk->pin", LEVI_CIVITA, angular, points)
+        np.multiply(linear[None] + crossed, self.masks[:, None, :], out=self.jacobians)
         self.angular_jacobian[:] = angular
         self.angular_velocity[:] = omega[n]
         self.angular_drift[:] = rate[3:] @ dq
@@ -350,8 +375,11 @@ class TorqueQP:
         self.parameters = parameters
         self.limits = limits
         self.tau_max = np.array(limits.tau_max, dtype=float)
+        self.box_low, self.box_high = -self.tau_max, self.tau_max.copy()
         keep = 1.0 - parameters.speed_margin
         self.dq_bar = keep * np.array(limits.dq_max, dtype=float)
+        scale = parameters.acceleration_scale
+        self.ddq_max = np.full(len(self.dq_bar), np.inf) if scale is None else scale * np.array(DDQ_MAX)
         self.v_bar = keep * limits.ee_linear_speed_max
         self.w_bar = keep * limits.ee_angular_speed_max
         self.n = n = len(self.tau_max)
@@ -408,8 +436,12 @@ class TorqueQP:
             lower[m + 1] = -gv * 0.5 * (self.w_bar**2 - w @ w) + w @ motion.angular_drift
         limits, margin = self.limits, p.joint_margin
         joints = slice(self.one_sided, None)
-        lower[joints] = np.maximum(-a1 * dq - a0 * (q - limits.q_min - margin), -gv * (self.dq_bar + dq))
-        upper[joints] = np.minimum(-a1 * dq + a0 * (limits.q_max - margin - q), gv * (self.dq_bar - dq))
+        lower[joints] = np.maximum(
+            np.maximum(-a1 * dq - a0 * (q - limits.q_min - margin), -gv * (self.dq_bar + dq)), -self.ddq_max
+        )
+        upper[joints] = np.minimum(
+            np.minimum(-a1 * dq + a0 * (limits.q_max - margin - q), gv * (self.dq_bar - dq)), self.ddq_max
+        )
 
     def _rows(self, motion: BodyMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(C, l, u) of l ≤ C τ ≤ u: the assembled rows through q̈ = M⁻¹ (τ − n)."""
@@ -421,13 +453,25 @@ class TorqueQP:
         upper[self.upper >= UNBOUNDED] = UNBOUNDED
         return C, lower, upper
 
+    def set_box(self, previous: np.ndarray | None, period: float) -> None:
+        """The box of τ (Nm): ±τ_max, within ``torque_rate`` · ``period`` (s) of the ``previous``
+        tick's τ (None: the first tick, nothing sent before)."""
+        rate = self.parameters.torque_rate
+        if previous is None or rate is None:
+            self.box_low, self.box_high = -self.tau_max, self.tau_max
+            return
+        step = rate * period
+        self.box_low = np.maximum(-self.tau_max, previous - step)
+        self.box_high = np.minimum(self.tau_max, previous + step)
+
     def _met(self, C: np.ndarray, lower: np.ndarray, upper: np.ndarray, tau: np.ndarray) -> bool:
         achieved = C @ tau
         tolerance = FEASIBILITY_TOLERANCE
         return bool(
             np.all(achieved >= lower - tolerance)
             and np.all(achieved <= upper + tolerance)
-            and np.all(np.abs(tau) <= self.tau_max + 1e-9)
+            and np.all(tau >= self.box_low - 1e-9)
+            and np.all(tau <= self.box_high + 1e-9)
         )
 
     def solve(self, tau_nominal: np.ndarray, motion: BodyMotion) -> np.ndarray | None:
@@ -436,7 +480,7 @@ class TorqueQP:
         C, lower, upper = self._rows(motion)
         if np.any(lower > upper):
             return None
-        if np.all(np.abs(tau_nominal) <= self.tau_max) and self._met(C, lower, upper, tau_nominal):
+        if self._met(C, lower, upper, tau_nominal):
             self._qp = None  # the next QP starts cold: this tick's solution is not proxsuite's
             return np.array(tau_nominal, dtype=float)  # no row binds: the QP's solution, without the QP
         return self._solve(motion.minv, tau_nominal, C, lower, upper)
@@ -447,19 +491,19 @@ class TorqueQP:
         gradient = -(minv @ tau_nominal)
         if self._qp is not None:  # warm, from the last tick's solution, with a short leash
             self._qp.settings.max_iter = WARM_ITERATIONS
-            self._qp.update(H=minv, g=gradient, C=C, l=lower, u=upper)
+            self._qp.update(H=minv, g=gradient, C=C, l=lower, u=upper, l_box=self.box_low, u_box=self.box_high)
             self._qp.solve()
             tau = np.array(self._qp.results.x)
             if self._qp.results.info.status == proxqp.PROXQP_SOLVED and self._met(C, lower, upper, tau):
-                return np.clip(tau, -self.tau_max, self.tau_max)
+                return np.clip(tau, self.box_low, self.box_high)
         # Cold: proxsuite warm-started from a far or unsolved problem can take far longer.
         self._qp = proxqp.dense.QP(self.n, 0, self.rows, True)
         self._settings(self._qp, warm=True)
-        self._qp.init(minv, gradient, None, None, C, lower, upper, -self.tau_max, self.tau_max)
+        self._qp.init(minv, gradient, None, None, C, lower, upper, self.box_low, self.box_high)
         self._qp.solve()
         tau = np.array(self._qp.results.x)
         if self._qp.results.info.status == proxqp.PROXQP_SOLVED and self._met(C, lower, upper, tau):
-            return np.clip(tau, -self.tau_max, self.tau_max)
+            return np.clip(tau, self.box_low, self.box_high)
         self._qp = None
         return None
 
@@ -491,15 +535,15 @@ class TorqueQP:
             stacked,
             bounds,
             np.full(len(rows), UNBOUNDED),
-            np.concatenate([-self.tau_max, [0.0]]),
-            np.concatenate([self.tau_max, [UNBOUNDED]]),
+            np.concatenate([self.box_low, [0.0]]),
+            np.concatenate([self.box_high, [UNBOUNDED]]),
         )
         qp.solve()
         if qp.results.info.status != proxqp.PROXQP_SOLVED:
             return None
         x = np.array(qp.results.x)
         slack = float(max(x[n], 0.0))
-        first = np.clip(x[:n], -self.tau_max, self.tau_max)
+        first = np.clip(x[:n], self.box_low, self.box_high)
         # The rows relaxed by that slack (and a little more, for the solver's tolerance).
         relax = slack + 10 * FEASIBILITY_TOLERANCE
         low = np.where(lows, lower - relax, lower)
@@ -538,6 +582,7 @@ class TorqueBarrierFilter:
         self.period = 1.0 / checks.positive("rates.control", control_rate)
         self._zeros = np.zeros(robot.nq)
         self._infeasible = False
+        self._last_tau: np.ndarray | None = None
         #: Ticks whose QP was relaxed (infeasible), and all ticks.
         self.infeasible_ticks = 0
         self.ticks = 0
@@ -557,6 +602,7 @@ class TorqueBarrierFilter:
         h, gradient, dh, drift = self.barriers.evaluate(q, dq, t)
         motion = self.barriers.motion
         qp = self.qp
+        qp.set_box(self._last_tau, self.period)
         qp.assemble(q, dq, h, gradient, dh, drift, motion)
         tau = qp.solve(tau_nominal, motion)
         barriers = self.barriers
@@ -566,7 +612,7 @@ class TorqueBarrierFilter:
             self.infeasible_ticks += 1
             relaxed = qp.solve_relaxed(tau_nominal, motion)
             if relaxed is None:
-                tau, slack = np.clip(tau_nominal, -qp.tau_max, qp.tau_max), float("inf")
+                tau, slack = np.clip(tau_nominal, qp.box_low, qp.box_high), float("inf")
             else:
                 tau, slack = relaxed
             if not self._infeasible:
@@ -588,6 +634,7 @@ class TorqueBarrierFilter:
             if self._infeasible:
                 events.append(SafetyEvent("cbf_torque_feasible", "torque CBF QP feasible again", "info"))
             self._infeasible = False
+        self._last_tau = tau
         total = (time.perf_counter() - start) * 1e3
         feasible = 0.0 if self._infeasible else 1.0
         step = GovernorStep(

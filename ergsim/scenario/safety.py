@@ -80,6 +80,12 @@ class CBFTorqueSpec(Spec):
         "the share of Franka's joint and end-effector speed limits the speed barriers keep free", 0.05
     )
     ee_speed: Flag = key("whether the end-effector linear and angular speed barriers are on", True)
+    acceleration_scale: Positive | None = key(
+        "the share of Franka's joint acceleration limits q̈_max the filtered motion keeps (null: none)", 1.0
+    )
+    torque_rate: Positive | None = key(
+        "Nm/s, the most τ may change per second (libfranka's rate limiter: 1000); null: no such bound", 1000.0
+    )
     max_iterations: Integer(ge=1) = key(
         "proxsuite's iteration limit per QP (not solved: the relaxed QP's least-violation torque)", 100
     )

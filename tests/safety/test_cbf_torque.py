@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from ergsim.errors import ParameterError
+from ergsim.robot.limits import DDQ_MAX
 from ergsim.robot.model import RobotData
 from ergsim.safety.cbf_torque import BodyMotion, TorqueBarrierFilter, TorqueBarrierParameters, TorqueBarriers
 from ergsim.safety.pairs import PairWatch
@@ -96,7 +97,7 @@ def test_far_from_every_barrier_the_filter_passes_the_nominal_torque():
     robot = panda()
     layer = _filter(robot, [sphere(robot, [3.0, 3.0, 3.0])])
     gravity = robot.create_data().gravity(Q0)
-    nominal = gravity + np.array([5.0, -4.0, 3.0, 2.0, 1.0, -1.0, 0.5])
+    nominal = gravity + np.array([2.0, -2.0, 1.0, 1.0, 0.1, -0.1, 0.02])  # within q̈_max too
     tau, step = layer.filter(0.0, Q0, np.zeros(7), Q0 + 0.1, nominal)
     np.testing.assert_allclose(tau, nominal, atol=1e-6)
     assert step.delta == 1.0 and not step.events
@@ -107,7 +108,7 @@ def test_far_from_every_barrier_the_filter_passes_the_nominal_torque():
 def test_near_a_barrier_the_filtered_torque_meets_every_row_and_the_limits():
     robot = panda()
     data = robot.create_data()
-    ball = sphere(robot, hand(robot) + [0.08, 0.0, 0.0])
+    ball = sphere(robot, hand(robot) + [0.22, 0.0, 0.0])  # h ≈ 3 cm (the hand's capsule and the payload)
     alpha1, alpha0 = 20.0, 100.0
     layer = _filter(robot, [ball], alpha1=alpha1, alpha0=alpha0)
     barriers = TorqueBarriers(robot, [ball], [False])
@@ -138,18 +139,19 @@ def test_the_joint_range_barrier_brakes_a_joint_heading_for_its_limit():
     q = Q0.copy()
     q[3] = -0.2  # joint 4, 0.13 rad from q_max = -0.0698
     dq = np.zeros(7)
-    dq[3] = 1.5  # rad/s towards it
+    dq[3] = 0.6  # rad/s towards it: the barrier asks q̈₄ ≤ −3.98 rad/s² (Franka's q̈_max: 12.5)
     tau, step = layer.filter(0.0, q, dq, q, data.gravity(q))
     ddq = np.linalg.solve(data.mass_matrix(q), tau - data.nonlinear_effects(q, dq))
     h = LIMITS.q_max[3] - 0.05 - q[3]
     assert -ddq[3] - 20.0 * dq[3] + 100.0 * h >= -1e-6
-    assert ddq[3] < -10.0 and step.terms == {}
+    assert ddq[3] < -3.9 and step.delta == 1.0 and step.terms == {}
 
 
 def test_an_infeasible_qp_applies_the_least_violation_torque_and_is_an_event():
     robot = panda()
-    # Deep inside a ball: h ≈ −0.3 m asks for more than the torque limits give.
-    layer = _filter(robot, [sphere(robot, hand(robot), radius=0.3)])
+    # Deep inside a ball: h ≈ −0.3 m asks for more than the torque limits give (no rate bound:
+    # else the relaxed tick's braking torque could not be left at once when the ball is gone).
+    layer = _filter(robot, [sphere(robot, hand(robot), radius=0.3)], torque_rate=None)
     gravity = robot.create_data().gravity(Q0)
     tau, first = layer.filter(0.0, Q0, np.zeros(7), Q0, gravity)
     assert first.delta == 0.0
@@ -163,6 +165,26 @@ def test_an_infeasible_qp_applies_the_least_violation_torque_and_is_an_event():
     layer.barriers.obstacles[0].move(hand(robot) + [2.0, 0.0, 0.0])
     _, third = layer.filter(0.002, Q0, np.zeros(7), Q0, gravity)
     assert third.delta == 1.0 and [e.kind for e in third.events] == ["cbf_torque_feasible"]
+
+
+def test_the_torque_moves_at_most_the_rate_bound_per_tick():
+    robot = panda()
+    data = robot.create_data()
+    far = [sphere(robot, [3.0, 3.0, 3.0])]
+    layer = _filter(robot, far, torque_rate=1000.0, acceleration_scale=None)
+    gravity = data.gravity(Q0)
+    first, _ = layer.filter(0.0, Q0, np.zeros(7), Q0, gravity)
+    np.testing.assert_allclose(first, gravity, atol=1e-6)  # the first tick: nothing sent before
+    jump = gravity + np.array([30.0, -20.0, 10.0, 5.0, 0.2, -0.2, 0.05])  # a reference step's PD torque
+    second, _ = layer.filter(0.001, Q0, np.zeros(7), Q0 + 0.2, jump)
+    assert np.all(np.abs(second - first) <= 1.0 + 1e-9)  # 1000 Nm/s × 1 ms
+    assert np.max(np.abs(second - first)) > 0.99  # ... and it goes as far as it may
+    free = _filter(robot, far, torque_rate=None, acceleration_scale=None)
+    np.testing.assert_allclose(free.filter(0.0, Q0, np.zeros(7), Q0, jump)[0], jump, atol=1e-6)
+    # With Franka's acceleration limits (the default) the same jump is cut to q̈_max.
+    bounded, _ = _filter(robot, far, torque_rate=None).filter(0.0, Q0, np.zeros(7), Q0, jump)
+    ddq = np.linalg.solve(data.mass_matrix(Q0), bounded - data.nonlinear_effects(Q0, np.zeros(7)))
+    assert np.all(np.abs(ddq) <= np.array(DDQ_MAX) + 1e-6) and np.max(np.abs(ddq) / np.array(DDQ_MAX)) > 0.999
 
 
 def test_parameters_with_complex_roots_are_refused():
