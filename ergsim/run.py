@@ -105,6 +105,7 @@ def run_scenario(
             obstacle_names=[o.name for o in episode.true_obstacles],
             perceived_names=list(episode.perceived),
             plant=plant_record(world),
+            robot_description=world.robot.description.urdf,
         )
         try:
             with log:  # anything raised in here closes the log as failed (interrupted) first

@@ -82,7 +82,7 @@ class NullLog:
     def _ignore(self, *args: object, **kwargs: object) -> None:
         return None
 
-    joint_state = erg_state = clearance = event = scene = transforms = close = _ignore
+    joint_state = erg_state = clearance = event = scene = robot = body = transforms = close = _ignore
 
 
 @dataclass
@@ -122,7 +122,7 @@ def _observers(
     scene_every = max(1, round(1.0 / (SCENE_RATE * plant.dt)))
     if log is not None:
         observers.append(LogWriter(log, measure, world.limits, episode.reference, episode.environment, world.erg_every))
-        observers.append(SceneSampler(log, measure, episode.true_obstacles, scene_every))
+        observers.append(SceneSampler(log, measure, episode.true_obstacles, scene_every, world.erg_every))
     if progress is not None:
         observers.append(Progress(progress, scene_every, plant.dt))
     observers.extend(extra)

@@ -1,6 +1,5 @@
 """A real run with a person: ground truth and perception in the log and the summary."""
 
-import jsonschema
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -66,11 +65,12 @@ def test_summary_reports_the_encounter(human_run):
 
 def test_log_has_true_and_perceived_clearances(human_run):
     _, result = human_run
-    contents = read_log(result.log)
-    for topic, messages in contents.messages.items():
-        validator = jsonschema.Draft202012Validator(contents.schemas[topic])
-        for message in messages:
-            validator.validate(message)
+    contents = read_log(result.log)  # every message decoded with the schema the log embeds
+    assert contents.declared_names("/constraints/clearance", "obstacles.perceived_clearance") == [
+        "op_head",
+        "op_upper_arm",
+        "op_lower_arm",
+    ]
     _, true = contents.series("/constraints/clearance", "obstacles.op_lower_arm.clearance")
     _, seen = contents.series("/constraints/clearance", "obstacles.op_lower_arm.perceived_clearance")
     assert true.shape == seen.shape == (200,)

@@ -1,5 +1,6 @@
 """A real run: its log, read back and validated message by message, and its summary."""
 
+import base64
 import dataclasses
 import json
 import os
@@ -75,18 +76,17 @@ def test_outputs_and_summary(finished):
     assert finished.passed
 
 
-def test_every_message_of_a_real_log_validates_against_its_schema(finished):
-    contents = read_log(finished.log)
+def test_every_message_of_a_real_log_decodes_with_its_schema(finished):
+    contents = read_log(finished.log)  # decodes every message with the schema the log embeds
     assert contents.complete and contents.status == "completed"
     counts = {topic: len(messages) for topic, messages in contents.messages.items()}
     assert counts["/robot/joint_state"] == 400  # 1 kHz
-    assert counts["/erg/state"] == counts["/constraints/clearance"] == 40  # 100 Hz
+    assert counts["/erg/state"] == counts["/constraints/clearance"] == counts["/tf"] == 40  # 100 Hz
     assert counts["/events"] >= 1  # the reference change at 0.1 s
-    assert counts["/scene"] == counts["/tf"] == 8  # 20 Hz for Foxglove's 3-D panel
-    for topic, messages in contents.messages.items():
-        validator = jsonschema.Draft202012Validator(contents.schemas[topic])
-        for message in messages:
-            validator.validate(message)
+    assert counts["/scene"] == 8  # 20 Hz for Foxglove's 3-D panel
+    assert counts["/scene/robot"] == counts["/scene/body"] == 1  # locked to the /tf frames
+    assert set(contents.encodings.values()) == {"protobuf"}
+    assert contents.attachments["robot_description.urdf"].startswith(b"<?xml")
     metadata = contents.metadata["scenario"]
     assert metadata["name"] == "short" and {"ergsim", "pinocchio", "pybullet"} <= metadata.keys()
     resolved = yaml.safe_load(metadata["yaml"])  # the resolved scenario: includes merged, defaults filled
@@ -208,13 +208,28 @@ FOXGLOVE = Path(__file__).resolve().parents[1].parent / "shared" / "foxglove-sch
 @pytest.mark.skipif(not FOXGLOVE.is_dir(), reason=f"Foxglove's published schemas are not at {FOXGLOVE}")
 def test_scene_and_tf_of_a_real_run_validate_against_foxglove_schemas(finished):
     contents = read_log(finished.log)
-    for topic, name in (("/scene", "SceneUpdate"), ("/tf", "FrameTransforms"), ("/events", "Log")):
+    def json_form(value):  # as Foxglove's JSON encoding writes it: bytes in base64
+        if isinstance(value, bytes):
+            return base64.b64encode(value).decode()
+        if isinstance(value, dict):
+            return {k: json_form(v) for k, v in value.items()}
+        return [json_form(v) for v in value] if isinstance(value, list) else value
+
+    for topic, name in (
+        ("/scene", "SceneUpdate"),
+        ("/scene/robot", "SceneUpdate"),
+        ("/scene/body", "SceneUpdate"),
+        ("/tf", "FrameTransforms"),
+        ("/events", "Log"),
+    ):
         validator = jsonschema.Draft202012Validator(json.loads((FOXGLOVE / f"{name}.json").read_text()))
-        for message in contents.messages[topic]:
-            validator.validate(message)
+        for message in contents.messages[topic]:  # without the keys read_log adds
+            validator.validate(json_form({k: v for k, v in message.items() if k not in ("t", "kind", "data")}))
     scene = contents.messages["/scene"][-1]
     ids = {entity["id"] for entity in scene["entities"]}
-    assert {"robot", "wall", "ball", "distances"} <= ids
+    assert {"wall", "ball", "distances"} <= ids
+    robot = {entity["id"] for entity in contents.messages["/scene/robot"][0]["entities"]}
+    assert {f"robot/panda_link{i}" for i in range(8)} <= robot
     distances = next(e for e in scene["entities"] if e["id"] == "distances")
     assert len(distances["lines"][0]["points"]) == 4  # one magenta segment per obstacle
     frames = {t["child_frame_id"] for t in contents.messages["/tf"][-1]["transforms"]}

@@ -1,19 +1,19 @@
-"""The run log: an MCAP file with JSON-encoded channels and JSON Schemas (README, "Outputs").
+"""The run log: an MCAP file of protobuf channels, readable by Foxglove and any MCAP reader (docs/log.md).
 
-:class:`RunLog` writes it (``<name>.mcap.partial`` until closed), :func:`read_log` reads it
-back, also when it was cut short. :mod:`ergsim.log.schemas` holds the channels' JSON Schemas
-(:func:`~ergsim.log.schemas.erg_state_schema` and :func:`~ergsim.log.schemas.clearance_schema`
-build those of a run from its constraint, obstacle and limit names). :mod:`ergsim.log.scene`
-builds the Foxglove 3-D messages of ``/scene`` and ``/tf``
-(:func:`~ergsim.log.scene.scene_update`, :func:`~ergsim.log.scene.frame_transforms`).
+:class:`RunLog` writes it with foxglove-sdk (``<name>.mcap.partial`` until closed), :func:`read_log`
+reads it back (also when it was cut short, and also logs of the older JSON format).
+:mod:`ergsim.log.schemas` lists the channels; ergsim's own messages are defined by
+``ergsim/log/proto/ergsim.proto`` (:mod:`ergsim.log.messages`), Foxglove's are foxglove-sdk's
+typed messages. :mod:`ergsim.log.scene` builds the 3-D scene (``/scene``, ``/scene/robot``,
+``/scene/body``, ``/tf``).
 """
 
 from __future__ import annotations
 
 from ergsim.log import scene
-from ergsim.log.reader import LogError, RunLogContents, read_log
+from ergsim.log.reader import LogError, RunLogContents, decoded, read_log
 from ergsim.log.schemas import (
-    CHANNELS,
+    BODY_SCENE_TOPIC,
     CLEARANCE_TOPIC,
     COMPUTE_PARTS,
     ERG_STATE_TOPIC,
@@ -21,16 +21,17 @@ from ergsim.log.schemas import (
     JOINT_STATE_TOPIC,
     LIMIT_NAMES,
     LOG_LEVELS,
+    ROBOT_SCENE_TOPIC,
     SCENE_TOPIC,
+    SCENE_TOPICS,
+    SCHEMA_NAMES,
     TF_TOPIC,
-    channels,
-    clearance_schema,
-    erg_state_schema,
+    channel_metadata,
 )
 from ergsim.log.writer import CHUNK_SIZE, RunLog, jsonable, partial_path
 
 __all__ = [
-    "CHANNELS",
+    "BODY_SCENE_TOPIC",
     "CHUNK_SIZE",
     "CLEARANCE_TOPIC",
     "COMPUTE_PARTS",
@@ -39,14 +40,16 @@ __all__ = [
     "JOINT_STATE_TOPIC",
     "LIMIT_NAMES",
     "LOG_LEVELS",
+    "ROBOT_SCENE_TOPIC",
     "SCENE_TOPIC",
+    "SCENE_TOPICS",
+    "SCHEMA_NAMES",
     "TF_TOPIC",
     "LogError",
     "RunLog",
     "RunLogContents",
-    "channels",
-    "clearance_schema",
-    "erg_state_schema",
+    "channel_metadata",
+    "decoded",
     "jsonable",
     "partial_path",
     "read_log",

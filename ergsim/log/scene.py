@@ -1,23 +1,32 @@
-"""Foxglove 3-D messages of the run log: ``/scene`` (foxglove.SceneUpdate) and ``/tf`` (foxglove.FrameTransforms).
+"""The 3-D scene of the run log, as foxglove-sdk's typed messages (foxglove.SceneUpdate, foxglove.FrameTransforms).
 
-The builders return plain JSON-ready dicts (Python floats, ints, strings, lists) that
-:meth:`ergsim.log.RunLog.scene` and :meth:`ergsim.log.RunLog.transforms` write as they are.
-Lengths are in m, times in s; every pose is in the robot's base frame, called ``world``.
+Three SceneUpdate topics, each a layer Foxglove's 3D panel shows or hides (docs/log.md, "The
+3-D scene"), and the frames they hang on:
 
-Foxglove conventions (https://docs.foxglove.dev/docs/visualization/message-schemas/): a pose is
-{position {x, y, z}, orientation {x, y, z, w}} (a unit quaternion); a cylinder stands along its
-local z axis, centred on its pose, with size (diameter, diameter, height); a sphere's size is its
-diameter along each axis; a cube's size is its edge lengths; colours are {r, g, b, a} in 0…1.
+- ``/tf`` (:func:`frame_transforms`, :func:`transforms`): the pose of every link frame in the
+  robot's base frame, called ``world``, at every ERG tick;
+- ``/scene/robot`` (:func:`robot_update`): the Panda's link meshes (the URDF's collision
+  meshes, :mod:`ergsim.log.meshes`) and its payload, each entity locked to its link's frame:
+  written once, moved by ``/tf``;
+- ``/scene/body`` (:func:`body_update`): the ERG's body model, a capsule at its radius around each
+  segment (thin for the paper's segment model), locked to the link frame that carries the segment:
+  written once;
+- ``/scene`` (:func:`scene_update`): what the ERG sees around the robot, in ``world``: each
+  obstacle (people's parts too) as its kind draws it, and magenta lines from each obstacle's
+  closest robot point to the obstacle, labelled with the clearance (like the paper's RViz view,
+  Fig. 11). A SceneUpdate replaces the entities with the same id, so every call returns the
+  whole of it.
 
-:func:`scene_update` draws what the ERG sees: the robot's segments p_i → p_{i+1} (paper Sec. III-A)
-as capsules, each obstacle of the scenario, and magenta lines from each obstacle's closest robot
-point to the obstacle, labelled with the clearance (like the paper's RViz view, Fig. 11). A
-SceneUpdate replaces the entities with the same id, so every call returns the whole scene.
+Lengths are in m, times in s. Foxglove conventions
+(https://docs.foxglove.dev/docs/visualization/message-schemas/): a pose is a position and a unit
+quaternion (x, y, z, w); a cylinder stands along its local z axis, centred on its pose, with size
+(diameter, diameter, height); a sphere's size is its diameter along each axis; colours (r, g, b,
+a) in 0…1. Foxglove's messages have no null: the builders refuse what is not finite.
 
 Each obstacle draws itself as its kind says (:mod:`ergsim.obstacles`) and its distance line runs
 between the points its constraint reports (:meth:`ergsim.erg.constraints.ObstacleConstraint.closest_points`).
-The module imports only numpy (and the log's time stamps and primitives); the obstacle kinds and
-Pinocchio are imported on first use, so that ``import ergsim.log`` stays light.
+The module imports numpy and foxglove-sdk (and the log's time stamps and primitives); the
+obstacle kinds and Pinocchio are imported on first use, so that ``import ergsim.log`` stays light.
 """
 
 from __future__ import annotations
@@ -27,73 +36,111 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from foxglove.messages import (
+    Duration,
+    FrameTransform,
+    FrameTransforms,
+    KeyValuePair,
+    LinePrimitive,
+    LinePrimitiveLineType,
+    ModelPrimitive,
+    Quaternion,
+    SceneEntity,
+    SceneUpdate,
+    TextPrimitive,
+    Timestamp,
+    Vector3,
+)
 
 from ergsim.errors import ParameterError
 from ergsim.log import primitives
-from ergsim.log.schemas import time_stamp
+from ergsim.log.meshes import STL_MEDIA_TYPE, LinkShape, stl
+from ergsim.log.schemas import sec_nsec, time_stamp
 
-#: Radius of the capsule drawn around each segment p_i → p_{i+1} when no body is given, m (visual
-#: only: a chain of points without capsules).
-LINK_RADIUS = 0.06
 #: Radius of a segment whose capsule has none (the paper's segment model), m: drawn thin, so the
 #: skeleton the ERG measures to stays visible.
 SKELETON_RADIUS = 0.01
+#: Radius of the marker drawn for a payload of no size (a point mass), m.
+PAYLOAD_MARKER_RADIUS = 0.02
 
 #: Distance lines: width in screen pixels; labels: font height in screen pixels.
 LINE_THICKNESS_PX = 2.0
 FONT_SIZE_PX = 14.0
 
 #: Colours (r, g, b, a), 0…1 (the obstacles' are their kinds').
-ROBOT_COLOR = (0.82, 0.82, 0.82, 1.0)
+BODY_COLOR = (0.3, 0.6, 1.0, 0.45)
+MESH_COLOR = (0.85, 0.85, 0.87, 1.0)
+PAYLOAD_COLOR = (0.9, 0.6, 0.1, 1.0)
 DISTANCE_COLOR = (1.0, 0.0, 1.0, 1.0)
 
-#: Entity ids besides the obstacles' names.
-ROBOT_ID = "robot"
+#: Entity ids of /scene besides the obstacles' names, and the prefixes of /scene/robot and /scene/body.
 DISTANCES_ID = "distances"
+ROBOT_ID = "robot"
+PAYLOAD_ID = "payload"
+BODY_ID = "body"
 
-_LINE_LIST = 2
+#: Frame of the robot's base, the parent of every /tf frame and the frame of /scene.
+WORLD_FRAME = "world"
 
 
 # -- pieces -------------------------------------------------------------------------------------
 
 
+def _stamp(ns: int) -> Timestamp:
+    return Timestamp(*sec_nsec(ns))
+
+
 def _entity(
-    stamp: dict[str, int],
+    ns: int,
     frame_id: str,
     entity_id: str,
-    metadata: list[dict[str, str]] | None = None,
-    cubes: list | None = None,
-    spheres: list | None = None,
-    cylinders: list | None = None,
-    lines: list | None = None,
-    texts: list | None = None,
-) -> dict[str, Any]:
-    return {
-        "timestamp": dict(stamp),
-        "frame_id": frame_id,
-        "id": entity_id,
-        "lifetime": {"sec": 0, "nsec": 0},
-        "frame_locked": False,
-        "metadata": metadata or [],
-        "arrows": [],
-        "cubes": cubes or [],
-        "spheres": spheres or [],
-        "cylinders": cylinders or [],
-        "lines": lines or [],
-        "triangles": [],
-        "texts": texts or [],
-        "models": [],
-    }
+    *,
+    frame_locked: bool = False,
+    metadata: Sequence[tuple[str, str]] = (),
+    **primitives_by_kind: list,
+) -> SceneEntity:
+    """An entity that stays until replaced (lifetime 0)."""
+    return SceneEntity(
+        timestamp=_stamp(ns),
+        frame_id=frame_id,
+        id=entity_id,
+        lifetime=Duration(0, 0),
+        frame_locked=frame_locked,
+        metadata=[KeyValuePair(key=key, value=value) for key, value in metadata],
+        **primitives_by_kind,
+    )
 
 
-def _points(points: np.ndarray) -> np.ndarray:
-    """The robot's points as a finite (m, 3) float array, m ≥ 2."""
+def _points(points: np.ndarray, name: str = "points") -> np.ndarray:
+    """Points as a finite (m, 3) float array, m ≥ 1."""
     array = np.asarray(points, dtype=float)
-    if array.ndim != 2 or array.shape[0] < 2 or array.shape[1] != 3:
-        raise ParameterError("points", f"expected the robot's points as an (n+1, 3) array, got shape {array.shape}")
+    if array.ndim != 2 or array.shape[0] < 1 or array.shape[1] != 3:
+        raise ParameterError(name, f"expected points as an (m, 3) array, got shape {array.shape}")
     if not np.isfinite(array).all():
-        raise ParameterError("points", "values must be finite")
+        raise ParameterError(name, "values must be finite")
     return array
+
+
+def _pose_matrix(pose: Any, name: str) -> np.ndarray:
+    """A 4×4 rigid transform (finite, orthonormal rotation of determinant 1 within 1e-6, last row
+    0 0 0 1), or ParameterError."""
+    array = np.asarray(pose, dtype=float)
+    if array.shape != (4, 4) or not np.isfinite(array).all():
+        raise ParameterError(name, f"expected a finite 4×4 pose, got shape {array.shape}")
+    rotation = array[:3, :3]
+    if (
+        np.abs(rotation.T @ rotation - np.eye(3)).max() >= 1e-6
+        or np.linalg.det(rotation) <= 0.0
+        or np.any(array[3] != (0.0, 0.0, 0.0, 1.0))
+    ):
+        raise ParameterError(name, "not a rigid transform (4×4, orthonormal rotation)")
+    return array
+
+
+def _xyzquat(pose: np.ndarray) -> tuple[list[float], tuple[float, float, float, float]]:
+    from ergsim.rotations import quaternion_from_matrix
+
+    return pose[:3, 3].tolist(), quaternion_from_matrix(pose[:3, :3])
 
 
 def _kind(obstacle: Any):
@@ -124,122 +171,85 @@ def closest_pair(points: np.ndarray, obstacle: Any) -> tuple[np.ndarray, np.ndar
         (a, b): the robot point and the obstacle point, each shape (3,), m.
     """
     array = _points(points)
+    if array.shape[0] < 2:
+        raise ParameterError("points", f"expected the robot's points p_1…p_(n+1), got {array.shape[0]}")
     _kind(obstacle)
     robot_point, obstacle_point, _ = obstacle.closest_points(array)
     return np.array(robot_point), np.array(obstacle_point)
 
 
-# -- messages -----------------------------------------------------------------------------------
+# -- /scene ---------------------------------------------------------------------------------------
 
 
-def _robot_entity(points: np.ndarray, body, stamp: dict[str, int], frame_id: str) -> dict[str, Any]:
-    from ergsim.rotations import quaternion_z_to
-
-    color = primitives.rgba(ROBOT_COLOR)
-    if body is None:  # a chain of points: a visual capsule around each segment
-        count = points.shape[0]
-        starts, ends = np.arange(count - 1), np.arange(1, count)
-        radii, point_radii = np.full(count - 1, LINK_RADIUS), np.full(count, LINK_RADIUS)
-        metadata = [{"key": "model", "value": f"segments, drawn {LINK_RADIUS} m thick"}]
-    else:
-        starts, ends = body.starts, body.ends
-        radii = np.where(body.radii > 0.0, body.radii, SKELETON_RADIUS)
-        point_radii = np.where(body.point_radii > 0.0, body.point_radii, SKELETON_RADIUS)
-        model = "segments (the paper's model)" if body.is_skeleton else "capsules at their radii"
-        metadata = [{"key": "model", "value": model}]
-    cylinders = []
-    for a, b, radius in zip(starts, ends, radii, strict=True):
-        start, end = points[a].tolist(), points[b].tolist()
-        if math.dist(start, end) > primitives.MIN_LENGTH:
-            direction = [v - u for u, v in zip(start, end, strict=True)]
-            cylinders.append(primitives.cylinder(start, end, 2.0 * radius, quaternion_z_to(direction), color))
-    spheres, drawn = [], []  # one sphere per distinct point (coincident joint origins drawn once)
-    for i in dict.fromkeys([*starts.tolist(), *ends.tolist()]):
-        if any(math.dist(points[i], points[j]) <= primitives.MIN_LENGTH for j in drawn):
-            continue
-        drawn.append(i)
-        spheres.append(primitives.sphere(points[i].tolist(), 2.0 * point_radii[i], color))
-    return _entity(stamp, frame_id, ROBOT_ID, metadata=metadata, spheres=spheres, cylinders=cylinders)
-
-
-def _obstacle_entity(obstacle: Any, kind, stamp: dict[str, int], frame_id: str, influence: bool) -> dict[str, Any]:
+def _obstacle_entity(obstacle: Any, kind, ns: int, frame_id: str, influence: bool) -> SceneEntity:
     drawn = kind.draw(obstacle, influence)
-    metadata = [{"key": "kind", "value": kind.name}]
+    metadata = [("kind", kind.name)]
     if influence:
-        metadata.append({"key": "zeta", "value": f"{float(obstacle.zeta):.4f} m"})
+        metadata.append(("zeta", f"{float(obstacle.zeta):.4f} m"))
     return _entity(
-        stamp,
+        ns,
         frame_id,
         str(obstacle.name),
         metadata=metadata,
-        cubes=drawn.cubes,
-        spheres=drawn.spheres,
-        cylinders=drawn.cylinders,
+        cubes=list(drawn.cubes),
+        spheres=list(drawn.spheres),
+        cylinders=list(drawn.cylinders),
     )
 
 
-def _distances_entity(
-    pairs: list[tuple[str, np.ndarray, np.ndarray, float]], stamp: dict[str, int], frame_id: str
-) -> dict[str, Any]:
+def _distances_entity(pairs: list[tuple[str, np.ndarray, np.ndarray, float]], ns: int, frame_id: str) -> SceneEntity:
     line_points = []
     texts = []
     metadata = []
+    color = primitives.rgba(DISTANCE_COLOR)
     for name, robot_point, obstacle_point, clearance in pairs:
-        a = np.asarray(robot_point, dtype=float).tolist()
-        b = np.asarray(obstacle_point, dtype=float).tolist()
-        line_points += [primitives.xyz(a), primitives.xyz(b)]
+        a = primitives.finite(f"distances.{name}", np.asarray(robot_point, dtype=float).tolist())
+        b = primitives.finite(f"distances.{name}", np.asarray(obstacle_point, dtype=float).tolist())
+        line_points += [primitives.point(a), primitives.point(b)]
         middle = [0.5 * (u + v) for u, v in zip(a, b, strict=True)]
         texts.append(
-            {
-                "pose": primitives.pose(middle),
-                "billboard": True,
-                "font_size": FONT_SIZE_PX,
-                "scale_invariant": True,
-                "color": primitives.rgba(DISTANCE_COLOR),
-                "text": f"{name}: {clearance:.3f} m",
-            }
+            TextPrimitive(
+                pose=primitives.pose(middle),
+                billboard=True,
+                font_size=FONT_SIZE_PX,
+                scale_invariant=True,
+                color=color,
+                text=f"{name}: {clearance:.3f} m",
+            )
         )
-        metadata.append({"key": name, "value": f"{clearance:.4f} m"})
+        metadata.append((name, f"{clearance:.4f} m"))
     lines = []
     if line_points:
         lines.append(
-            {
-                "type": _LINE_LIST,
-                "pose": primitives.pose((0.0, 0.0, 0.0)),
-                "thickness": LINE_THICKNESS_PX,
-                "scale_invariant": True,
-                "points": line_points,
-                "color": primitives.rgba(DISTANCE_COLOR),
-                "colors": [],
-                "indices": [],
-            }
+            LinePrimitive(
+                type=LinePrimitiveLineType.LineList,
+                pose=primitives.pose((0.0, 0.0, 0.0)),
+                thickness=LINE_THICKNESS_PX,
+                scale_invariant=True,
+                points=line_points,
+                color=color,
+            )
         )
-    return _entity(stamp, frame_id, DISTANCES_ID, metadata=metadata, lines=lines, texts=texts)
+    return _entity(ns, frame_id, DISTANCES_ID, metadata=metadata, lines=lines, texts=texts)
 
 
 def scene_update(
     t: float,
     points: np.ndarray,
     obstacles: Sequence[Any],
-    frame_id: str = "world",
+    frame_id: str = WORLD_FRAME,
     show_distances: bool = True,
     influence: bool = False,
-    body=None,
-) -> dict[str, Any]:
-    """The whole 3-D scene at simulation time t as a foxglove.SceneUpdate message.
+) -> SceneUpdate:
+    """What the ERG sees around the robot at simulation time t, as the ``/scene`` SceneUpdate.
 
     Entities (all in ``frame_id``, timestamp t, lifetime 0 = until replaced, not frame-locked):
 
-    - ``robot``: the robot's body (:class:`ergsim.robot.body.Body`): a capsule at its radius
-      around each of its segments (:data:`SKELETON_RADIUS` for one of no radius: the paper's
-      segment model), as a cylinder along the segment and a sphere on each end (one sphere for
-      a zero-length segment), light grey; without a body, capsules of :data:`LINK_RADIUS` around
-      the segments between consecutive points;
     - one per obstacle, its id the obstacle's name, drawn by its kind (:mod:`ergsim.obstacles`):
-      a sphere; a capsule (cylinder and end spheres) for a cylinder; a box; a 2 m × 2 m × 5 mm
-      plate for a wall, centred on the point of its plane closest to the base, its thin axis
-      along the normal. Translucent. With ``influence``, also the surface at the influence
-      margin ζ (the plane c·p = d − ζ, radius r + ζ, the box grown by ζ), fainter;
+      a sphere; a capsule (cylinder and end spheres) for a cylinder (a person's part); a box; a
+      2 m × 2 m × 5 mm plate for a wall, centred on the point of its plane closest to the base,
+      its thin axis along the normal. Translucent. With ``influence``, also the surface at the
+      influence margin ζ (the plane c·p = d − ζ, radius r + ζ, the box grown by ζ), fainter;
     - ``distances`` (when ``show_distances``): one magenta LINE_LIST segment per obstacle from
       :func:`closest_pair`'s robot point to its obstacle point, a label "name: clearance m" at
       its middle, and metadata {obstacle name: "clearance m"} (signed clearance, 4 decimals).
@@ -252,37 +262,218 @@ def scene_update(
         points: the robot's body points (p_1…p_{n+1}, then the body's extra points), shape
             (P, 3), m, in ``frame_id``.
         obstacles: obstacle constraints of the kinds of :mod:`ergsim.obstacles`, with unique
-            names other than ``robot`` and ``distances``.
+            names other than ``distances``.
         frame_id: the frame of every entity (the robot's base frame).
         show_distances: whether to include the ``distances`` entity.
         influence: whether to draw each obstacle's influence zone.
-        body: the robot's body, or None.
 
     Raises:
         ParameterError: bad t or points, an obstacle of no known kind, or a duplicate or
             reserved obstacle name.
     """
-    t, _, stamp = time_stamp(t)
+    _, ns = time_stamp(t)
     array = _points(points)
     kinds = [_kind(obstacle) for obstacle in obstacles]
     names = [str(obstacle.name) for obstacle in obstacles]
-    if len(set(names)) != len(names) or ROBOT_ID in names or DISTANCES_ID in names:
-        raise ParameterError(
-            "obstacles", f"entity ids must be unique and not {ROBOT_ID!r} or {DISTANCES_ID!r}, got names {names}"
-        )
-    entities = [_robot_entity(array, body, stamp, frame_id)]
-    entities += [
-        _obstacle_entity(obstacle, kind, stamp, frame_id, influence)
+    if len(set(names)) != len(names) or DISTANCES_ID in names:
+        raise ParameterError("obstacles", f"entity ids must be unique and not {DISTANCES_ID!r}, got names {names}")
+    entities = [
+        _obstacle_entity(obstacle, kind, ns, frame_id, influence)
         for obstacle, kind in zip(obstacles, kinds, strict=True)
     ]
     if show_distances:
         pairs = [(name, *obstacle.closest_points(array)) for name, obstacle in zip(names, obstacles, strict=True)]
-        entities.append(_distances_entity(pairs, stamp, frame_id))
-    return {"t": t, "deletions": [], "entities": entities}
+        entities.append(_distances_entity(pairs, ns, frame_id))
+    return SceneUpdate(deletions=[], entities=entities)
 
 
-def frame_transforms(t: float, placements: Sequence[tuple[str, np.ndarray]], parent: str = "world") -> dict[str, Any]:
-    """Frame poses at simulation time t as a foxglove.FrameTransforms message.
+# -- /scene/body and /scene/robot ------------------------------------------------------------------
+
+
+def body_update(
+    t: float, body: Any, points: np.ndarray, segment_frames: Sequence[tuple[str, np.ndarray]]
+) -> SceneUpdate:
+    """The ERG's body model as the ``/scene/body`` SceneUpdate: each segment's capsule, locked to
+    the link frame that carries it.
+
+    Each segment p_a → p_b of ``body`` (:class:`ergsim.robot.body.Body`) is a cylinder and two
+    end spheres of its radius (:data:`SKELETON_RADIUS` for one of no radius: the paper's segment
+    model; a zero-length segment, a payload, is one sphere), expressed in its frame from
+    ``points`` and that frame's pose at the same configuration. One entity per frame, id
+    ``body/<frame>``, frame-locked, lifetime 0, metadata: the model and each segment's radius.
+    Written once: ``/tf`` moves it.
+
+    Args:
+        t: simulation time, s (finite, ≥ 0).
+        body: the robot's body.
+        points: its body points at some configuration, shape (P, 3), m, in the base frame.
+        segment_frames: per segment, (frame id, the frame's 4×4 pose in the base frame at that
+            configuration); the segment must be fixed in that frame.
+
+    Raises:
+        ParameterError: bad t, points, frames or poses.
+    """
+    from ergsim.rotations import quaternion_z_to
+
+    _, ns = time_stamp(t)
+    array = _points(points)
+    starts, ends = np.asarray(body.starts), np.asarray(body.ends)
+    if array.shape[0] < body.n_points:
+        raise ParameterError("points", f"the body spans {body.n_points} points, got {array.shape[0]}")
+    if len(segment_frames) != len(starts):
+        count = len(segment_frames)
+        raise ParameterError("segment_frames", f"expected one frame per segment ({len(starts)}), got {count}")
+    model = "segments (the paper's model)" if body.is_skeleton else "capsules at their radii"
+    color = primitives.rgba(BODY_COLOR)
+    grouped: dict[str, dict[str, list]] = {}
+    for index, (a, b) in enumerate(zip(starts, ends, strict=True)):
+        frame, pose = segment_frames[index]
+        matrix = _pose_matrix(pose, f"segment_frames[{index}]")
+        inverse = np.linalg.inv(matrix)
+        start = (inverse[:3, :3] @ array[a] + inverse[:3, 3]).tolist()
+        end = (inverse[:3, :3] @ array[b] + inverse[:3, 3]).tolist()
+        radius = float(body.radii[index]) if body.radii[index] > 0.0 else SKELETON_RADIUS
+        direction = [v - u for u, v in zip(start, end, strict=True)]
+        cylinders, spheres = primitives.capsule(start, end, radius, quaternion_z_to(direction), color)
+        entry = grouped.setdefault(str(frame), {"cylinders": [], "spheres": [], "metadata": [("model", model)]})
+        entry["cylinders"] += cylinders
+        entry["spheres"] += spheres
+        entry["metadata"].append((body.label(index), f"radius {float(body.radii[index]):.4f} m"))
+    entities = [
+        _entity(
+            ns,
+            frame,
+            f"{BODY_ID}/{frame}",
+            frame_locked=True,
+            metadata=entry["metadata"],
+            cylinders=entry["cylinders"],
+            spheres=entry["spheres"],
+        )
+        for frame, entry in grouped.items()
+    ]
+    return SceneUpdate(deletions=[], entities=entities)
+
+
+def robot_update(
+    t: float,
+    shapes: Sequence[LinkShape],
+    payload: tuple[str, Sequence[float], float, str] | None = None,
+) -> SceneUpdate:
+    """The robot itself as the ``/scene/robot`` SceneUpdate: its link shapes and its payload,
+    each entity locked to its link's frame.
+
+    Every mesh is a ModelPrimitive holding the mesh as binary STL (``model/stl``, drawn in
+    :data:`MESH_COLOR`), a sphere, box or cylinder shape the matching primitive. One entity per
+    frame, id ``robot/<frame>``, frame-locked, lifetime 0. The payload is a sphere of its radius
+    (:data:`PAYLOAD_MARKER_RADIUS` for a point mass) at its centre of mass, entity ``payload``,
+    metadata its description. Written once: ``/tf`` moves it.
+
+    Args:
+        t: simulation time, s (finite, ≥ 0).
+        shapes: the links' shapes (:func:`ergsim.log.meshes.link_shapes`).
+        payload: (frame id, centre of mass in that frame (m), radius (m, 0 for a point mass),
+            description), or None.
+    """
+    from ergsim.rotations import quaternion_z_to
+
+    _, ns = time_stamp(t)
+    color = primitives.rgba(MESH_COLOR)
+    grouped: dict[str, dict[str, list]] = {}
+    for shape in shapes:
+        pose = _pose_matrix(shape.pose, f"shapes.{shape.name}.pose")
+        position, quaternion = _xyzquat(pose)
+        entry = grouped.setdefault(shape.frame, {"models": [], "spheres": [], "cubes": [], "cylinders": []})
+        if shape.kind == "mesh":
+            _points(shape.vertices, f"shapes.{shape.name}.vertices")
+            entry["models"].append(
+                ModelPrimitive(
+                    pose=primitives.pose(position, quaternion),
+                    scale=Vector3(x=1.0, y=1.0, z=1.0),
+                    color=color,
+                    override_color=True,
+                    media_type=STL_MEDIA_TYPE,
+                    data=stl(shape.vertices, shape.triangles, f"ergsim {shape.name}"),
+                )
+            )
+        elif shape.kind == "sphere":
+            center = (pose[:3, 3]).tolist()
+            entry["spheres"].append(primitives.sphere(center, 2.0 * float(shape.size[0]), color))
+        elif shape.kind == "box":
+            entry["cubes"].append(primitives.cube(position, shape.size.tolist(), quaternion, color))
+        elif shape.kind == "cylinder":
+            radius, length = (float(v) for v in shape.size)
+            axis = pose[:3, 2] * (0.5 * length)
+            start, end = (pose[:3, 3] - axis).tolist(), (pose[:3, 3] + axis).tolist()
+            entry["cylinders"].append(primitives.cylinder(start, end, 2.0 * radius, quaternion_z_to(axis), color))
+        else:
+            raise ParameterError(f"shapes.{shape.name}", f"unknown shape kind {shape.kind!r}")
+    entities = [
+        _entity(ns, frame, f"{ROBOT_ID}/{frame}", frame_locked=True, metadata=[("link", frame)], **entry)
+        for frame, entry in grouped.items()
+    ]
+    if payload is not None:
+        frame, center, radius, description = payload
+        center = primitives.finite("payload.center", center)
+        radius = float(radius)
+        if not (math.isfinite(radius) and radius >= 0.0):
+            raise ParameterError("payload.radius", f"must be finite and >= 0 m, got {radius!r}")
+        drawn = radius if radius > 0.0 else PAYLOAD_MARKER_RADIUS
+        entities.append(
+            _entity(
+                ns,
+                str(frame),
+                PAYLOAD_ID,
+                frame_locked=True,
+                metadata=[("payload", str(description)), ("radius", f"{radius:.4f} m")],
+                spheres=[primitives.sphere(center, 2.0 * drawn, primitives.rgba(PAYLOAD_COLOR))],
+            )
+        )
+    return SceneUpdate(deletions=[], entities=entities)
+
+
+# -- /tf ------------------------------------------------------------------------------------------
+
+
+def transforms(t: float, children: Sequence[str], xyzquat: np.ndarray, parent: str = WORLD_FRAME) -> FrameTransforms:
+    """Frame poses at simulation time t as the ``/tf`` FrameTransforms, from positions and unit
+    quaternions: ``xyzquat[i]`` = (x, y, z in m, qx, qy, qz, qw) of ``children[i]`` in ``parent``.
+
+    The tree is flat: every child frame is given relative to ``parent`` (the robot's base frame).
+    This is the per-ERG-tick path (Pinocchio's ``SE3ToXYZQUAT`` gives the rows); it checks that
+    the values are finite and the names unique, not that the quaternions are unit ones
+    (:func:`frame_transforms` checks rigid 4×4 poses).
+
+    Raises:
+        ParameterError: bad t, a value that is not finite, a shape other than (len(children), 7),
+            a repeated child or the parent as a child.
+    """
+    _, ns = time_stamp(t)
+    rows = np.asarray(xyzquat, dtype=float)
+    if rows.shape != (len(children), 7):
+        raise ParameterError("xyzquat", f"expected shape ({len(children)}, 7), got {rows.shape}")
+    if not np.isfinite(rows).all():
+        raise ParameterError("xyzquat", "values must be finite")
+    if len(set(children)) != len(children) or parent in children:
+        raise ParameterError("children", f"child frames must be unique and not {parent!r}, got {list(children)}")
+    stamp = sec_nsec(ns)
+    return FrameTransforms(
+        transforms=[
+            FrameTransform(
+                timestamp=Timestamp(*stamp),
+                parent_frame_id=parent,
+                child_frame_id=child,
+                translation=Vector3(x=x, y=y, z=z),
+                rotation=Quaternion(x=qx, y=qy, z=qz, w=qw),
+            )
+            for child, (x, y, z, qx, qy, qz, qw) in zip(children, rows.tolist(), strict=True)
+        ]
+    )
+
+
+def frame_transforms(
+    t: float, placements: Sequence[tuple[str, np.ndarray]], parent: str = WORLD_FRAME
+) -> FrameTransforms:
+    """Frame poses at simulation time t as the ``/tf`` FrameTransforms, from 4×4 poses.
 
     The tree is flat: every child frame is given relative to ``parent`` (the robot's base
     frame), translation in m and rotation as a unit quaternion (x, y, z, w) with w ≥ 0.
@@ -298,38 +489,9 @@ def frame_transforms(t: float, placements: Sequence[tuple[str, np.ndarray]], par
             orthonormal with determinant 1 within 1e-6, last row 0 0 0 1), a repeated child or
             the parent as a child.
     """
-    t, _, stamp = time_stamp(t)
     children = [str(child) for child, _ in placements]
-    if len(set(children)) != len(children) or parent in children:
-        raise ParameterError("placements", f"child frames must be unique and not {parent!r}, got {children}")
-    if not placements:
-        return {"t": t, "transforms": []}
-    try:
-        poses = np.array([pose for _, pose in placements], dtype=float)
-    except ValueError as exc:
-        raise ParameterError("placements", f"expected 4×4 poses: {exc}") from exc
-    if poses.shape[1:] != (4, 4):
-        raise ParameterError("placements", f"expected 4×4 poses, got shape {poses.shape[1:]}")
-    rotations = poses[:, :3, :3]
-    error = np.abs(np.einsum("kji,kjl->kil", rotations, rotations) - np.eye(3)).max(axis=(1, 2))
-    bottom = np.abs(poses[:, 3] - (0.0, 0.0, 0.0, 1.0)).max(axis=1)
-    rigid = np.isfinite(poses).all(axis=(1, 2)) & (error < 1e-6) & (bottom == 0.0)
-    rigid &= np.linalg.det(rotations) > 0.0
-    if not rigid.all():
-        bad = [child for child, ok in zip(children, rigid, strict=True) if not ok]
-        raise ParameterError("placements", f"not a rigid transform (4×4, orthonormal rotation): {', '.join(bad)}")
-    transforms = []
-    from ergsim.rotations import quaternion_from_matrix
-
-    for child, pose in zip(children, poses.tolist(), strict=True):
-        x, y, z, w = quaternion_from_matrix([row[:3] for row in pose[:3]])
-        transforms.append(
-            {
-                "timestamp": dict(stamp),
-                "parent_frame_id": parent,
-                "child_frame_id": child,
-                "translation": {"x": pose[0][3], "y": pose[1][3], "z": pose[2][3]},
-                "rotation": {"x": x, "y": y, "z": z, "w": w},
-            }
-        )
-    return {"t": t, "transforms": transforms}
+    rows = []
+    for child, pose in placements:
+        position, quaternion = _xyzquat(_pose_matrix(pose, f"placements.{child}"))
+        rows.append([*position, *quaternion])
+    return transforms(t, children, np.array(rows, dtype=float).reshape(len(children), 7), parent)

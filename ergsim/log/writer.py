@@ -1,9 +1,16 @@
-"""The run log writer: an MCAP file with JSON-encoded channels, JSON Schemas and zstd chunks.
+"""The run log writer: an MCAP file of protobuf channels, written by foxglove-sdk (zstd chunks).
 
-Messages hold no ``null`` (:mod:`ergsim.log.schemas`): a number of a ``/erg/state`` or
-``/constraints/clearance`` object that is not finite, or was not computed, is left out; a joint
-vector with a non-finite entry is refused (ParameterError), as are names the run did not declare
-to :class:`RunLog`.
+foxglove-sdk's MCAP writer (Rust) writes the file; every channel lives in the log's own
+foxglove-sdk context (:attr:`RunLog.context`), so a live view (:mod:`ergsim.log.live`) that
+serves that context on Foxglove's WebSocket server gets every message the file gets.
+ergsim's own channels carry the messages of ``ergsim/log/proto/ergsim.proto``
+(:mod:`ergsim.log.messages`), the Foxglove ones foxglove-sdk's typed messages
+(:mod:`ergsim.log.scene`, foxglove.Log for ``/events``); :mod:`ergsim.log.schemas` lists them.
+
+No message holds a non-finite number where Foxglove or a reader would read a number: a number of
+``/erg/state`` or ``/constraints/clearance`` that is not finite, or was not computed, is left out
+(an absent ``optional`` field, a missing map entry); a joint vector with a non-finite entry is
+refused (ParameterError), as are names the run did not declare to :class:`RunLog`.
 
 The file is written to ``<path>.partial`` and renamed to ``<path>`` only by :meth:`RunLog.close`,
 so a run that is killed leaves nothing that looks complete; what it leaves is still readable up
@@ -15,18 +22,25 @@ from __future__ import annotations
 import json
 import math
 import os
+import struct
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import Any
 
+import foxglove
 import numpy as np
-from mcap.writer import CompressionType, Writer
+from foxglove.channels import FrameTransformsChannel, LogChannel, SceneUpdateChannel
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+from foxglove.messages import FrameTransforms, Log, LogLevel, SceneUpdate, Timestamp
 
 from ergsim import files
 from ergsim.errors import ParameterError
+from ergsim.log import messages
 from ergsim.log.reader import LogError
 from ergsim.log.schemas import (
+    BODY_SCENE_TOPIC,
+    CHANNELS_RECORD,
     CLEARANCE_TOPIC,
     COMPUTE_PARTS,
     ERG_STATE_TOPIC,
@@ -34,24 +48,34 @@ from ergsim.log.schemas import (
     JOINT_STATE_TOPIC,
     LIMIT_NAMES,
     LOG_LEVELS,
+    MAX_TIME,
+    OWN_TOPICS,
+    ROBOT_SCENE_TOPIC,
     SCENE_TOPIC,
+    SCENE_TOPICS,
+    SCHEMA_NAMES,
     TF_TOPIC,
-    channels,
+    channel_metadata,
     names_of,
-    schema_bytes,
+    sec_nsec,
     time_stamp,
 )
 from ergsim.sim.status import STATUSES
 
 #: Uncompressed size at which a chunk is compressed and written, bytes. A hard kill loses at
-#: most this much (about a quarter of a second of a 1 kHz run).
+#: most this much (about half a second of a 1 kHz run).
 CHUNK_SIZE = 256 * 1024
 
 PARTIAL_SUFFIX = ".partial"
+#: Name and media type of the attachment holding the robot's URDF as the run used it.
+ROBOT_DESCRIPTION = ("robot_description.urdf", "application/xml")
 
 _ENCODE = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode
 _CLEARANCE_KEYS = frozenset(("clearance", "mesh_clearance", "perceived_clearance"))
 _RESERVED_SCENARIO_KEYS = frozenset(("name", "yaml"))
+_LEVELS = {1: LogLevel.Debug, 2: LogLevel.Info, 3: LogLevel.Warning, 4: LogLevel.Error}
+_NDARRAY = np.ndarray
+_MAX_NS = round(MAX_TIME * 1e9)
 
 
 def partial_path(path: Path | str) -> Path:
@@ -82,42 +106,31 @@ def jsonable(value: Any, name: str = "value") -> Any:
     raise ParameterError(name, f"cannot be written as JSON: {type(value).__name__} {value!r}")
 
 
-def _strict(value: Any, path: str) -> Any:
-    """``value`` as plain JSON data like :func:`jsonable`, but a non-finite float is refused
-    (ParameterError naming where it is): for the Foxglove messages, which have no null."""
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        if not math.isfinite(value):
-            raise ParameterError(path, f"must be finite, got {value!r}")
-        return value
-    if isinstance(value, np.ndarray):
-        return _strict(value.tolist(), path)
-    if isinstance(value, Mapping):
-        return {str(k): _strict(v, f"{path}.{k}") for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_strict(v, f"{path}[{i}]") for i, v in enumerate(value)]
-    return jsonable(value, path)
-
-
-def _floats(value: Sequence[float] | np.ndarray, name: str) -> list[float]:
-    """A 1-D array or sequence as a list of Python floats (finiteness is checked on writing)."""
-    array = np.asarray(value, dtype=float)
+def _floats(value: Any, name: str) -> list[float]:
+    """A 1-D array or sequence of numbers as a list of Python floats (finiteness is checked apart)."""
+    if type(value) is _NDARRAY and value.ndim == 1 and value.dtype == np.float64:
+        return value.tolist()
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(name, f"expected a 1-D list of numbers: {exc}") from None
     if array.ndim != 1:
         raise ParameterError(name, f"expected a 1-D list of numbers, got shape {array.shape}")
     return array.tolist()
 
 
-def _check_finite(message: Mapping[str, Any], fields: Sequence[str]) -> None:
-    """Raise ParameterError for the first of ``fields`` (lists of floats) with a non-finite entry."""
-    for name in fields:
-        for i, v in enumerate(message[name]):
+def _refuse_nonfinite(vectors: Sequence[tuple[str, list[float]]]) -> None:
+    """Raise ParameterError for the first vector with a non-finite entry (the caller saw a
+    non-finite sum: an entry is NaN or ±inf, or finite entries overflowed, which passes)."""
+    for name, values in vectors:
+        for i, v in enumerate(values):
             if not math.isfinite(v):
                 raise ParameterError(
                     name, f"entry {i} is {v!r}; the joint vectors must be finite (a bug upstream, not logged)"
-                ) from None
+                )
 
 
-def _number_map(values: Mapping[str, Any], allowed: frozenset[str] | None, name: str) -> dict[str, float]:
+def _finite_map(values: Mapping[str, Any], allowed: frozenset[str] | None, name: str) -> dict[str, float]:
     """``values`` as name → float, leaving out the entries that are None or not finite.
     With ``allowed``, a name outside it is refused (ParameterError naming it)."""
     if allowed is not None:
@@ -140,16 +153,23 @@ def _unknown(unknown: Any, allowed: frozenset[str]) -> str:
     )
 
 
-def _optional(entry: dict[str, float], key: str, value: Any) -> None:
-    """Set ``entry[key]`` to float(value) unless value is None or not finite."""
-    if value is not None:
-        value = float(value)
-        if math.isfinite(value):
-            entry[key] = value
+def _finite_or_none(value: Any) -> float | None:
+    if value is None:
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def event_text(message: str, data: Mapping | None) -> str:
+    """The text of an ``/events`` foxglove.Log: the message on one line (line breaks become
+    spaces) and, when ``data`` is not empty, its JSON on a second line."""
+    text = " ".join(str(message).splitlines())
+    details = jsonable(dict(data), "data") if data else {}
+    return f"{text}\n{_ENCODE(details)}" if details else text
 
 
 class _Closed:
-    """Stands in for the MCAP writer's add_message once the log is closed."""
+    """Stands in for a channel's log once the log is closed."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -159,26 +179,25 @@ class _Closed:
 
 
 class RunLog:
-    """An ergsim run log: an MCAP file, JSON-encoded channels with JSON Schemas, zstd chunks.
+    """An ergsim run log: an MCAP file of protobuf channels (zstd chunks), written by foxglove-sdk.
 
-    Channels (README, "Outputs"): ``/robot/joint_state`` (ergsim.JointState),
-    ``/erg/state`` (ergsim.ErgState), ``/constraints/clearance`` (ergsim.Clearance),
-    ``/events`` (foxglove.Log), ``/scene`` (foxglove.SceneUpdate) and ``/tf``
-    (foxglove.FrameTransforms). Every message carries ``t`` (simulation time, s) and Foxglove
-    timestamps {sec, nsec} equal to it; the MCAP log and publish times are round(t · 1e9) ns.
+    Channels (:mod:`ergsim.log.schemas`, docs/log.md): ``/robot/joint_state``
+    (ergsim.JointState), ``/erg/state`` (ergsim.ErgState), ``/constraints/clearance``
+    (ergsim.Clearance), ``/events`` (foxglove.Log), ``/tf`` (foxglove.FrameTransforms) and the
+    scene's ``/scene``, ``/scene/robot`` and ``/scene/body`` (foxglove.SceneUpdate). The MCAP log
+    and publish times are round(t · 1e9) ns of the simulation time t; ergsim's messages carry t
+    (s) too.
 
-    No message holds ``null``: a number of ``/erg/state`` (``delta``, ``step_fraction``, the
-    entries of ``delta_terms`` and ``compute_ms``) or of ``/constraints/clearance`` (the
-    clearances, the limit margins) that is None or not finite is left out of its object. The
-    joint vectors (q, dq, τ, q_r, q_v, ρ) must be finite: a non-finite entry raises
-    ParameterError and nothing is written (it means a bug upstream). ``/scene`` and ``/tf``
-    must be finite throughout. Only the free-form ``data`` of ``/events`` (and the summary)
-    write a non-finite float as null.
+    Numbers: ``/erg/state``'s Δ and step fraction and the entries of ``delta_terms`` and
+    ``compute_ms``, and ``/constraints/clearance``'s clearances and limit margins, are left out
+    when None or not finite. The joint vectors (q, dq, τ, q_r, q_v, ρ) must be finite: a
+    non-finite entry raises ParameterError and nothing is written (it means a bug upstream). The
+    3-D messages are checked by their builders (:mod:`ergsim.log.scene`). The ``data`` of an
+    event is JSON (non-finite floats become null) on the second line of its text.
 
-    The names of the maps are declared here, so that the ``/erg/state`` and
-    ``/constraints/clearance`` schemas list them as properties (Foxglove derives its message
-    fields from those): writing a name that was not declared raises ParameterError. A list left
-    empty leaves its map open (any name), e.g. ``constraint_names`` of a run without the ERG.
+    The names of the maps are declared here and listed in the channels' metadata: writing a
+    name that was not declared raises ParameterError. A list left empty leaves its map open
+    (any name), e.g. ``constraint_names`` of a run without the ERG.
 
     While the run goes, the file is ``<path>.partial``; :meth:`close` finalises it and renames
     it to ``path`` (replacing an existing file). Used as a context manager, a run that raises
@@ -199,6 +218,8 @@ class RunLog:
         compute_parts: the keys of ``/erg/state`` ``compute_ms``.
         plant: the metadata record ``plant``: how the simulated robot differed from the model
             (:func:`ergsim.build.plant_record`); None (no record) when it is the model.
+        robot_description: the URDF the run used, stored as the attachment
+            :data:`ROBOT_DESCRIPTION` (``ergsim export --ros2`` publishes it); None for none.
     """
 
     def __init__(
@@ -215,6 +236,7 @@ class RunLog:
         limit_names: Sequence[str] = LIMIT_NAMES,
         compute_parts: Sequence[str] = COMPUTE_PARTS,
         plant: Mapping[str, str] | None = None,
+        robot_description: str | None = None,
     ) -> None:
         self.path = Path(path)
         constraint_names = names_of("constraint_names", constraint_names)
@@ -222,8 +244,10 @@ class RunLog:
         perceived_names = names_of("perceived_names", perceived_names)
         limit_names = names_of("limit_names", limit_names)
         compute_parts = names_of("compute_parts", compute_parts)
-        #: topic -> (schema name, schema) as registered, with this run's names.
-        self.channels = channels(constraint_names, obstacle_names, perceived_names, limit_names, compute_parts)
+        #: topic → the channel's metadata (the declared names of its maps).
+        self.channel_metadata = channel_metadata(
+            constraint_names, obstacle_names, perceived_names, limit_names, compute_parts
+        )
         # The declared names of each map; None for an open one (no names given).
         self._terms = frozenset(constraint_names) or None
         self._parts = frozenset(compute_parts) or None
@@ -245,51 +269,78 @@ class RunLog:
                 raise LogError(f"{source_path}: cannot read the scenario file to attach: {exc.reason}") from exc
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: IO[bytes] = open(self.partial_path, "wb")  # noqa: SIM115 - closed by close()
+        #: The foxglove-sdk context of the log's channels (a live view serves it too).
+        self.context = foxglove.Context()
+        options = MCAPWriteOptions(
+            compression=MCAPCompression.Zstd, chunk_size=CHUNK_SIZE, compression_threads=0, profile=""
+        )
+        try:
+            self._mcap = foxglove.open_mcap(
+                self.partial_path, allow_overwrite=True, context=self.context, writer_options=options
+            )
+        except Exception as exc:  # the SDK raises its own error types for I/O failures
+            raise LogError(f"{self.partial_path}: cannot write the log: {exc}") from exc
         self._closed = False
         try:
-            self._writer = Writer(self._file, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
-            self._writer.start(profile="", library="ergsim")
-            self._writer.add_metadata("scenario", scenario)
+            self._mcap.write_metadata("scenario", scenario)
+            self._mcap.write_metadata(
+                CHANNELS_RECORD,
+                {
+                    topic: _ENCODE({"schema": name, "metadata": self.channel_metadata[topic]})
+                    for topic, name in SCHEMA_NAMES.items()
+                },
+            )
             if plant is not None:
-                self._writer.add_metadata("plant", {str(k): str(v) for k, v in plant.items()})
+                self._mcap.write_metadata("plant", {str(k): str(v) for k, v in plant.items()})
             if source is not None:
-                self._writer.add_attachment(
-                    create_time=0, log_time=0, name=source[0], media_type="application/yaml", data=source[1]
+                self._mcap.attach(
+                    log_time=0, create_time=0, name=source[0], media_type="application/yaml", data=source[1]
                 )
-            channel_ids: dict[str, int] = {}
-            for topic, (schema_name, schema) in self.channels.items():
-                schema_id = self._writer.register_schema(schema_name, "jsonschema", schema_bytes(schema))
-                metadata = {}
-                if topic == EVENTS_TOPIC:
-                    metadata = {
-                        "extra_fields": "t: simulation time, s; kind: the event's kind; data: the event's details"
-                    }
-                channel_ids[topic] = self._writer.register_channel(topic, "json", schema_id, metadata)
-            self._file.flush()
+            if robot_description is not None:
+                name, media_type = ROBOT_DESCRIPTION
+                self._mcap.attach(
+                    log_time=0, create_time=0, name=name, media_type=media_type, data=robot_description.encode()
+                )
+            meta = self.channel_metadata
+            self._own = {
+                topic: foxglove.Channel(
+                    topic,
+                    schema=foxglove.Schema(name=SCHEMA_NAMES[topic], encoding="protobuf", data=messages.DESCRIPTOR_SET),
+                    message_encoding="protobuf",
+                    context=self.context,
+                    metadata=meta[topic],
+                )
+                for topic in OWN_TOPICS
+            }
+            self._events = LogChannel(EVENTS_TOPIC, context=self.context, metadata=meta[EVENTS_TOPIC])
+            self._scenes = {
+                topic: SceneUpdateChannel(topic, context=self.context, metadata=meta[topic]) for topic in SCENE_TOPICS
+            }
+            self._tf = FrameTransformsChannel(TF_TOPIC, context=self.context, metadata=meta[TF_TOPIC])
+            self._typed = [self._events, self._tf, *self._scenes.values()]
         except BaseException:
-            self._file.close()
+            self._mcap.close()
             self.partial_path.unlink(missing_ok=True)
             raise
-        self._joint_state_id = channel_ids[JOINT_STATE_TOPIC]
-        self._erg_state_id = channel_ids[ERG_STATE_TOPIC]
-        self._clearance_id = channel_ids[CLEARANCE_TOPIC]
-        self._events_id = channel_ids[EVENTS_TOPIC]
-        self._scene_id = channel_ids[SCENE_TOPIC]
-        self._tf_id = channel_ids[TF_TOPIC]
-        self._add_message = self._writer.add_message
+        # The hot channels' raw log(bytes, log_time) (foxglove.Channel.log adds type checks).
+        self._joint_log = self._own[JOINT_STATE_TOPIC].base.log
+        self._erg_log = self._own[ERG_STATE_TOPIC].base.log
+        self._clearance_log = self._own[CLEARANCE_TOPIC].base.log
+        #: (number of joints, measured separately) → the joint state's wire layout.
+        self._layouts: dict[tuple[int, bool], messages.PackedDoubles] = {}
+        # The fast path's joint count and layout (set by the first joint state).
+        self._joints = -1
+        self._joint_heads: tuple[bytes, ...] = ()
+        self._joint_pack = None
 
     # -- hot path -------------------------------------------------------------------------------
 
-    def _write(self, channel_id: int, ns: int, message: dict[str, Any], vectors: Sequence[str] = ()) -> None:
-        """Encode and add ``message``; its only floats that may be non-finite are in ``vectors``
-        (the rest was filtered), so an encoding failure names the vector (ParameterError)."""
-        try:
-            text = _ENCODE(message)
-        except ValueError:  # a non-finite entry in a joint vector (checked only then: the hot path)
-            _check_finite(message, vectors)
-            raise
-        self._add_message(channel_id, ns, text.encode(), ns)
+    def _layout(self, n: int, measured: bool) -> messages.PackedDoubles:
+        lengths = {"q": n, "dq": n, "tau_cmd": n, "tau_applied": n}
+        if measured:
+            lengths |= {"q_measured": n, "dq_measured": n}
+        layout = self._layouts[n, measured] = messages.PackedDoubles(messages.JointState.DESCRIPTOR, lengths)
+        return layout
 
     def joint_state(
         self,
@@ -298,23 +349,68 @@ class RunLog:
         dq: Sequence[float] | np.ndarray,
         tau_cmd: Sequence[float] | np.ndarray,
         tau_applied: Sequence[float] | np.ndarray,
+        q_measured: Sequence[float] | np.ndarray | None = None,
+        dq_measured: Sequence[float] | np.ndarray | None = None,
     ) -> None:
         """Log ``/robot/joint_state`` at simulation time t (s): q (rad), dq (rad/s), commanded and
-        applied torques (Nm)."""
-        t, ns, stamp = time_stamp(t)
-        self._write(
-            self._joint_state_id,
-            ns,
-            {
-                "timestamp": stamp,
-                "t": t,
-                "q": _floats(q, "q"),
-                "dq": _floats(dq, "dq"),
-                "tau_cmd": _floats(tau_cmd, "tau_cmd"),
-                "tau_applied": _floats(tau_applied, "tau_applied"),
-            },
-            ("q", "dq", "tau_cmd", "tau_applied"),
+        applied torques (Nm) and, when the plant measures with error, the measured q and dq
+        (None, or the very arrays q and dq: measured exactly, not written).
+
+        The 1 kHz path: for four float arrays of the run's joint count it converts, checks the
+        time and the entries' finiteness (through their sum) and packs the message in one call
+        (:class:`~ergsim.log.messages.PackedDoubles`); anything else takes :meth:`_joint_state`,
+        which checks each input and names what is wrong (ParameterError)."""
+        if (q_measured is None or q_measured is q) and (dq_measured is None or dq_measured is dq):
+            try:
+                a, b, c, d = q.tolist(), dq.tolist(), tau_cmd.tolist(), tau_applied.tolist()  # type: ignore[union-attr]
+                ns = round(t * 1e9)
+                n = self._joints
+                if (
+                    0 <= ns < _MAX_NS
+                    and len(a) == n
+                    and len(b) == n
+                    and len(c) == n
+                    and len(d) == n
+                    and math.isfinite(sum(a) + sum(b) + sum(c) + sum(d))
+                ):
+                    h = self._joint_heads
+                    data = self._joint_pack(h[0], t, h[1], *a, h[2], *b, h[3], *c, h[4], *d)
+                    self._joint_log(data, ns)
+                    return
+            except (AttributeError, TypeError, ValueError, OverflowError, struct.error):
+                pass
+        self._joint_state(t, q, dq, tau_cmd, tau_applied, q_measured, dq_measured)
+
+    def _joint_state(self, t, q, dq, tau_cmd, tau_applied, q_measured, dq_measured) -> None:
+        """:meth:`joint_state` with every input checked (the first call, lists, measured vectors)."""
+        t, ns = time_stamp(t)
+        a, b = _floats(q, "q"), _floats(dq, "dq")
+        c, d = _floats(tau_cmd, "tau_cmd"), _floats(tau_applied, "tau_applied")
+        measured = (q_measured is not None and q_measured is not q) or (
+            dq_measured is not None and dq_measured is not dq
         )
+        names = ["q", "dq", "tau_cmd", "tau_applied"]
+        vectors = [a, b, c, d]
+        if measured:
+            names += ["q_measured", "dq_measured"]
+            vectors += [
+                _floats(q if q_measured is None else q_measured, "q_measured"),
+                _floats(dq if dq_measured is None else dq_measured, "dq_measured"),
+            ]
+        n = len(a)
+        if n == 0 or any(len(v) != n for v in vectors):
+            lengths = dict(zip(names, map(len, vectors), strict=True))
+            raise ParameterError("joint_state", f"the joint vectors must have one length >= 1, got {lengths}")
+        if not math.isfinite(sum(map(sum, vectors))):
+            _refuse_nonfinite(list(zip(names, vectors, strict=True)))
+        layout = self._layouts.get((n, measured)) or self._layout(n, measured)
+        if not measured:  # the fast path's layout is the last seen joint count's
+            self._joints, self._joint_heads, self._joint_pack = n, layout.heads, layout.struct.pack
+        args: list = [layout.heads[0], t]
+        for head, values in zip(layout.heads[1:], vectors, strict=True):
+            args.append(head)
+            args.extend(values)
+        self._joint_log(layout.struct.pack(*args), ns)
 
     def erg_state(
         self,
@@ -337,21 +433,30 @@ class RunLog:
         finite (a term is −inf when the prediction diverged) are left out of the message. The
         names of ``delta_terms`` and ``compute_ms`` must be among those declared to RunLog
         (``constraint_names``, ``compute_parts``), and the vectors finite (ParameterError)."""
-        t, ns, stamp = time_stamp(t)
-        message = {
-            "timestamp": stamp,
-            "t": t,
-            "q_r": _floats(q_r, "q_r"),
-            "q_v": _floats(q_v, "q_v"),
-        }
-        _optional(message, "delta", delta)
-        message["delta_terms"] = _number_map(delta_terms, self._terms, "delta_terms")
-        message["rho_att"] = _floats(rho_att, "rho_att")
-        message["rho_rep"] = _floats(rho_rep, "rho_rep")
-        message["compute_ms"] = _number_map(compute_ms, self._parts, "compute_ms")
-        _optional(message, "step_fraction", step_fraction)
-        message["predictions"] = int(predictions)
-        self._write(self._erg_state_id, ns, message, ("q_r", "q_v", "rho_att", "rho_rep"))
+        t, ns = time_stamp(t)
+        vectors = (
+            ("q_r", _floats(q_r, "q_r")),
+            ("q_v", _floats(q_v, "q_v")),
+            ("rho_att", _floats(rho_att, "rho_att")),
+            ("rho_rep", _floats(rho_rep, "rho_rep")),
+        )
+        if not math.isfinite(sum(sum(v) for _, v in vectors)):
+            _refuse_nonfinite(vectors)
+        count = int(predictions)
+        if count < 0:
+            raise ParameterError("predictions", f"must be >= 0, got {count}")
+        message = messages.ErgState(
+            t=t, q_r=vectors[0][1], q_v=vectors[1][1], rho_att=vectors[2][1], rho_rep=vectors[3][1], predictions=count
+        )
+        value = _finite_or_none(delta)
+        if value is not None:
+            message.delta = value
+        value = _finite_or_none(step_fraction)
+        if value is not None:
+            message.step_fraction = value
+        message.delta_terms.update(_finite_map(delta_terms, self._terms, "delta_terms"))
+        message.compute_ms.update(_finite_map(compute_ms, self._parts, "compute_ms"))
+        self._erg_log(message.SerializeToString(), ns)
 
     def clearance(
         self,
@@ -372,11 +477,11 @@ class RunLog:
         ``limit_names``), and ``perceived_clearance`` is for the ``perceived_names`` only
         (ParameterError).
         """
-        t, ns, stamp = time_stamp(t)
+        t, ns = time_stamp(t)
         known, perceived = self._obstacles, self._perceived
         if known is not None and obstacles.keys() - known:
             raise ParameterError("obstacles", _unknown(obstacles.keys() - known, known))
-        by_obstacle = {}
+        message = messages.Clearance(t=t)
         for name, values in obstacles.items():
             if values.keys() - _CLEARANCE_KEYS:
                 unknown = ", ".join(sorted(map(str, values.keys() - _CLEARANCE_KEYS)))
@@ -384,82 +489,70 @@ class RunLog:
                     f"obstacles.{name}",
                     f"unknown keys {unknown} (expected clearance, mesh_clearance, perceived_clearance)",
                 )
-            entry: dict[str, float] = {}
-            _optional(entry, "clearance", values.get("clearance"))
-            _optional(entry, "mesh_clearance", values.get("mesh_clearance"))
-            if "perceived_clearance" in values:
-                if perceived is not None and name not in perceived:
-                    raise ParameterError(
-                        f"obstacles.{name}",
-                        "perceived_clearance is for the perceived obstacles only"
-                        f" (declared: {', '.join(sorted(perceived)) or 'none'})",
-                    )
-                _optional(entry, "perceived_clearance", values["perceived_clearance"])
-            by_obstacle[str(name)] = entry
-        self._write(
-            self._clearance_id,
-            ns,
-            {
-                "timestamp": stamp,
-                "t": t,
-                "obstacles": by_obstacle,
-                "limits": _number_map(limits, self._limits, "limits"),
-            },
-        )
+            if "perceived_clearance" in values and perceived is not None and name not in perceived:
+                raise ParameterError(
+                    f"obstacles.{name}",
+                    "perceived_clearance is for the perceived obstacles only"
+                    f" (declared: {', '.join(sorted(perceived)) or 'none'})",
+                )
+            entry = message.obstacles[str(name)]
+            for key, value in values.items():
+                value = _finite_or_none(value)
+                if value is not None:
+                    setattr(entry, key, value)
+        message.limits.update(_finite_map(limits, self._limits, "limits"))
+        self._clearance_log(message.SerializeToString(), ns)
 
     def event(self, t: float, kind: str, message: str, level: str = "info", data: Mapping | None = None) -> None:
         """Log an ``/events`` message (foxglove.Log) at simulation time t (s).
 
         Args:
-            kind: what happened, e.g. ``reflex``, ``reference_change``, ``dsm_zero``.
-            message: the human-readable text.
+            kind: what happened, e.g. ``reflex``, ``reference_change``, ``delta_zero``: the Log's
+                ``name``.
+            message: the human-readable text (one line).
             level: ``debug``, ``info``, ``warning`` or ``error``.
             data: details as JSON-ready data (numpy values are converted, non-finite floats
-                become null), written as the message's ``data`` object.
+                become null), written as a JSON object on the text's second line.
         """
         if level not in LOG_LEVELS:
             raise ParameterError("level", f"must be one of {', '.join(LOG_LEVELS)}, got {level!r}")
-        t, ns, stamp = time_stamp(t)
-        self._write(
-            self._events_id,
-            ns,
-            {
-                "timestamp": stamp,
-                "level": LOG_LEVELS[level],
-                "message": str(message),
-                "name": "ergsim",
-                "file": "",
-                "line": 0,
-                "t": t,
-                "kind": str(kind),
-                "data": jsonable(dict(data), "data") if data is not None else {},
-            },
+        t, ns = time_stamp(t)
+        self._events.log(
+            Log(
+                timestamp=Timestamp(*sec_nsec(ns)),
+                level=_LEVELS[LOG_LEVELS[level]],
+                message=event_text(message, data),
+                name=str(kind),
+                file="",
+                line=0,
+            ),
+            log_time=ns,
         )
 
-    def _built(self, channel_id: int, t: float, message: Mapping[str, Any], name: str) -> None:
-        """Write a message made by a builder of :mod:`ergsim.log.scene` as it is, at log time t."""
-        t, ns, _ = time_stamp(t)
-        if not isinstance(message, Mapping):
-            raise ParameterError(name, f"expected a message dict, got {type(message).__name__}")
-        if "t" in message and message["t"] != t:
-            raise ParameterError(name, f"the message is for t = {message['t']!r} s, logged at t = {t!r} s")
-        try:
-            text = _ENCODE(message)
-        except (TypeError, ValueError):  # numpy values (converted) or non-finite floats (refused: no null)
-            text = _ENCODE(_strict(message, name))
-        self._add_message(channel_id, ns, text.encode(), ns)
+    def scene(self, t: float, message: SceneUpdate, topic: str = SCENE_TOPIC) -> None:
+        """Log a foxglove.SceneUpdate (from :mod:`ergsim.log.scene`) on ``topic`` (``/scene``,
+        ``/scene/robot`` or ``/scene/body``) at simulation time t (s)."""
+        _, ns = time_stamp(t)
+        if topic not in self._scenes:
+            raise ParameterError("topic", f"must be one of {', '.join(SCENE_TOPICS)}, got {topic!r}")
+        if not isinstance(message, SceneUpdate):
+            raise ParameterError("scene", f"expected a foxglove SceneUpdate, got {type(message).__name__}")
+        self._scenes[topic].log(message, log_time=ns)
 
-    def scene(self, t: float, message: Mapping[str, Any]) -> None:
-        """Log a ``/scene`` message (foxglove.SceneUpdate, from :func:`ergsim.log.scene.scene_update`)
-        at simulation time t (s). The message is written as given; its ``t``, if any, must equal t,
-        and its floats must be finite (ParameterError)."""
-        self._built(self._scene_id, t, message, "scene")
+    def robot(self, t: float, message: SceneUpdate) -> None:
+        """Log the ``/scene/robot`` SceneUpdate (:func:`ergsim.log.scene.robot_update`) at t (s)."""
+        self.scene(t, message, ROBOT_SCENE_TOPIC)
 
-    def transforms(self, t: float, message: Mapping[str, Any]) -> None:
-        """Log a ``/tf`` message (foxglove.FrameTransforms, from
-        :func:`ergsim.log.scene.frame_transforms`) at simulation time t (s). The message is written
-        as given; its ``t``, if any, must equal t, and its floats must be finite (ParameterError)."""
-        self._built(self._tf_id, t, message, "transforms")
+    def body(self, t: float, message: SceneUpdate) -> None:
+        """Log the ``/scene/body`` SceneUpdate (:func:`ergsim.log.scene.body_update`) at t (s)."""
+        self.scene(t, message, BODY_SCENE_TOPIC)
+
+    def transforms(self, t: float, message: FrameTransforms) -> None:
+        """Log a ``/tf`` foxglove.FrameTransforms (:func:`ergsim.log.scene.transforms`) at t (s)."""
+        _, ns = time_stamp(t)
+        if not isinstance(message, FrameTransforms):
+            raise ParameterError("transforms", f"expected a foxglove FrameTransforms, got {type(message).__name__}")
+        self._tf.log(message, log_time=ns)
 
     # -- finishing ------------------------------------------------------------------------------
 
@@ -469,10 +562,10 @@ class RunLog:
         return self._closed
 
     def flush(self) -> None:
-        """Hand every complete chunk to the operating system. The chunk being filled stays in
-        memory (it is written when full or at close), as it would be lost by a hard kill."""
+        """End the chunk being filled and hand the file's bytes to the operating system: a hard
+        kill after this loses nothing written before it."""
         if not self._closed:
-            self._file.flush()
+            self._mcap.flush()
 
     def close(self, status: str, summary: Mapping[str, Any] | None = None, error: str | None = None) -> Path:
         """Finalise the log and rename it to its final path; return that path.
@@ -496,14 +589,18 @@ class RunLog:
         if error is not None:
             record["error"] = str(error)
         self._closed = True
-        self._add_message = _Closed(self.path)
-        try:
-            self._writer.add_metadata("run", record)
-            self._writer.finish()
-            self._file.flush()
-            os.fsync(self._file.fileno())
-        finally:
-            self._file.close()
+        closed = _Closed(self.path)
+        self._joint_log = self._erg_log = self._clearance_log = closed
+        self._events = self._tf = _ClosedChannel(closed)
+        self._scenes = dict.fromkeys(self._scenes, _ClosedChannel(closed))
+        self._mcap.write_metadata("run", record)
+        self._mcap.close()
+        for channel in self._own.values():
+            _forget(channel)
+        for typed in self._typed:
+            typed.close()
+        with open(self.partial_path, "rb+") as file:
+            os.fsync(file.fileno())
         os.replace(self.partial_path, self.path)
         return self.path
 
@@ -524,3 +621,18 @@ class RunLog:
             self.close("interrupted", error="KeyboardInterrupt")
         else:
             self.close("failed", error=f"{type(exc).__name__}: {exc}")
+
+
+class _ClosedChannel:
+    def __init__(self, closed: _Closed) -> None:
+        self.log = closed
+
+
+def _forget(channel: foxglove.Channel) -> None:
+    """Close a channel and drop it from foxglove-sdk's table of channels by id (which keeps every
+    Channel object of the process, for its module-level ``log``): a process that writes many
+    logs (a sweep's worker) would otherwise keep them all."""
+    channel.close()
+    from foxglove import channel as module
+
+    getattr(module, "_channels_by_id", {}).pop(channel.id(), None)

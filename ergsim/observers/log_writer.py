@@ -26,7 +26,8 @@ def limit_margins(limits: PandaLimits, tick: ControlTick) -> dict[str, float]:
 class LogWriter:
     """Writes the run's channels to its :class:`ergsim.log.RunLog`.
 
-    - every control tick: the joint state; the environment's events (lost markers, dropouts,
+    - every control tick: the joint state (true, and measured when the plant measures with
+      error); the environment's events (lost markers, dropouts,
       IK); reference changes (joint-step references); reflexes;
     - every ERG tick: the ERG state (q_r, q_v, Δ and its terms, ρ, compute times), the events
       the tick reports (a CBF's infeasible QP) and an event when Δ reaches 0 and when it leaves 0;
@@ -85,7 +86,7 @@ class LogWriter:
 
     def on_control(self, tick: ControlTick) -> None:
         log, t = self.log, tick.t
-        log.joint_state(t, tick.q, tick.dq, tick.tau_cmd, tick.tau_applied)
+        log.joint_state(t, tick.q, tick.dq, tick.tau_cmd, tick.tau_applied, tick.q_measured, tick.dq_measured)
         if self.environment is not None:
             for event in self.environment.drain_events():
                 log.event(event.t, event.kind, event.message, event.level, event.data)

@@ -147,9 +147,9 @@ class RunData:
 
     @cached_property
     def declared_terms(self) -> list[str]:
-        """The DSM terms the log's /erg/state schema declares (empty for logs that declare none)."""
-        schema = self.contents.schemas.get(ERG_STATE_TOPIC, {})
-        return list(schema.get("properties", {}).get("delta_terms", {}).get("properties", {}))
+        """The DSM terms the log declares for /erg/state (its channel's metadata; the JSON Schema
+        in logs of the older format); empty for logs that declare none."""
+        return self.contents.declared_names(ERG_STATE_TOPIC, "delta_terms")
 
     @cached_property
     def term_names(self) -> list[str]:

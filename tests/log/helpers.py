@@ -9,13 +9,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ergsim.log import RunLog
+from ergsim.log import RunLog, decoded
 from ergsim.log.scene import frame_transforms, scene_update
 from ergsim.obstacles.cylinder import CylinderConstraint
 from ergsim.obstacles.sphere import SphereConstraint
 from ergsim.obstacles.wall import WallConstraint
 
 FOXGLOVE_SCHEMAS = Path(__file__).resolve().parents[2].parent / "shared" / "foxglove-schemas"
+#: Logs of the format before this one (JSON channels), written by ergsim at commit ec78499.
+OLD_FORMAT = Path(__file__).resolve().parent / "data"
 
 VERSIONS = {"ergsim": "0.1.0", "pinocchio": "3.1.0", "pybullet": "3.2.6"}
 RESOLVED_YAML = "name: sample\nrobot: {payload: 2.5}\nerg: {eta: 0.05}\n"
@@ -63,6 +65,11 @@ class Sample:
     )
 
 
+def read_back(message, t: float) -> dict:
+    """A built Foxglove message as read_log gives it: its JSON form and the log time t (s)."""
+    return {**decoded(message), "t": round(t * 1e9) / 1e9}
+
+
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
     """A random 3×3 rotation matrix (orthonormal, determinant 1)."""
     rotation = np.linalg.qr(rng.normal(size=(3, 3)))[0]
@@ -86,12 +93,13 @@ def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool =
         log.joint_state(t, q, dq.tolist(), tau_cmd, tau_applied)
         exp["/robot/joint_state"].append(
             {
-                "timestamp": stamp(t),
                 "t": t,
                 "q": q.tolist(),
                 "dq": dq.tolist(),
                 "tau_cmd": tau_cmd.tolist(),
                 "tau_applied": tau_applied.tolist(),
+                "q_measured": [],
+                "dq_measured": [],
             }
         )
 
@@ -107,7 +115,7 @@ def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool =
         if nonfinite and i % 11 == 4:
             delta, step_fraction, compute["dsm"] = np.inf, np.nan, np.inf
         log.erg_state(t, q_r, q_v, np.float64(delta), terms, rho_att, rho_rep, compute, step_fraction, np.int64(i % 4))
-        erg = {"timestamp": stamp(t), "t": t, "q_r": q_r.tolist(), "q_v": q_v.tolist()}
+        erg = {"t": t, "q_r": q_r.tolist(), "q_v": q_v.tolist()}
         erg |= finite_only({"delta": delta})
         erg |= {
             "delta_terms": finite_only(terms),
@@ -134,7 +142,6 @@ def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool =
         log.clearance(t, obstacles, limits)
         exp["/constraints/clearance"].append(
             {
-                "timestamp": stamp(t),
                 "t": t,
                 "obstacles": {name: finite_only(v) for name, v in obstacles.items()},
                 "limits": finite_only(limits),
@@ -152,10 +159,10 @@ def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool =
                     "timestamp": stamp(t),
                     "level": {"debug": 1, "info": 2, "warning": 3, "error": 4}[level],
                     "message": f"torque joint 3: 88.5 beyond 87 Nm at t={t:.3f} s",
-                    "name": "ergsim",
+                    "name": "reflex",
                     "file": "",
                     "line": 0,
-                    "t": t,
+                    "t": round(t * 1e9) / 1e9,  # from the log time
                     "kind": "reflex",
                     "data": {"joint": 3, "value": 88.5, "limit": 87.0, "where": [1, 2.5]}
                     | ({"worst": None} if nonfinite else {}),
@@ -164,7 +171,7 @@ def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool =
             points = CHAIN + rng.normal(scale=0.01, size=CHAIN.shape)
             message = scene_update(t, points, SCENE_OBSTACLES, influence=i % 100 == 0)
             log.scene(t, message)
-            exp["/scene"].append(message)
+            exp["/scene"].append(read_back(message, t))
             placements = []
             for k, point in enumerate(points):
                 pose = np.eye(4)
@@ -173,5 +180,5 @@ def write_sample(log: RunLog, ticks: int = 300, seed: int = 0, nonfinite: bool =
                 placements.append((f"link{k}", pose))
             message = frame_transforms(t, placements)
             log.transforms(t, message)
-            exp["/tf"].append(message)
+            exp["/tf"].append(read_back(message, t))
     return sample

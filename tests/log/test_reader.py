@@ -1,4 +1,5 @@
-"""read_log reads finalised logs, logs cut short, and refuses files that are not logs."""
+"""read_log reads finalised logs, logs cut short, and refuses files that are not logs (the logs
+of the older JSON format: tests/log/test_old_format.py)."""
 
 from __future__ import annotations
 
@@ -49,7 +50,7 @@ def test_truncated_to_60_percent_yields_its_complete_chunks(finished, tmp_path) 
     assert 0.3 * written < total < written
     assert contents.metadata["scenario"]["name"] == "sample" and "run" not in contents.metadata
     assert contents.attachments == {"sample.yaml": SOURCE_YAML}
-    assert set(contents.schemas) == set(TOPICS)
+    assert set(TOPICS) <= set(contents.messages) and contents.declared_names("/erg/state", "delta_terms")
     t, q = contents.series("/robot/joint_state", "q")
     assert q.shape == (len(contents.messages["/robot/joint_state"]), 7) and np.all(np.diff(t) > 0)
 
@@ -74,20 +75,23 @@ def test_cut_in_the_summary_keeps_every_message(finished, tmp_path) -> None:
         cut.write_bytes(data[:-drop])
         contents = read_log(cut)
         assert not contents.complete
-        assert contents.messages == expected
+        assert contents.messages == expected | {"/scene/robot": [], "/scene/body": []}
         assert contents.metadata["run"] == {"status": "completed"}  # written before the summary
 
 
 def test_killed_before_close_leaves_a_readable_partial(new_log, tmp_path) -> None:
-    """Simulate a hard kill: complete chunks reached the OS, the open chunk and the summary did not."""
+    """Simulate a hard kill: complete chunks reached the OS, the open chunk and the summary did
+    not; after flush() nothing written before it is lost."""
     log = new_log()
     sample = write_sample(log, ticks=2000)
-    log.flush()
     assert not log.path.exists()
     left = tmp_path / "killed" / log.partial_path.name
     left.parent.mkdir()
     shutil.copyfile(log.partial_path, left)  # what a killed process leaves: sample.mcap.partial
-    log.close("completed")  # (only to tidy up; the copy is what is read)
+    log.flush()
+    flushed = tmp_path / "flushed.mcap.partial"
+    shutil.copyfile(log.partial_path, flushed)
+    log.close("completed")  # (only to tidy up; the copies are what is read)
 
     contents = read_log(left)
     assert not contents.complete and contents.status is None
@@ -98,6 +102,8 @@ def test_killed_before_close_leaves_a_readable_partial(new_log, tmp_path) -> Non
     assert written - total < 2 * CHUNK_SIZE / 200
     assert contents.metadata["scenario"] == {"name": "sample", "yaml": RESOLVED_YAML, **VERSIONS}
     assert contents.attachments == {"sample.yaml": SOURCE_YAML}
+    after_flush = read_log(flushed)
+    assert not after_flush.complete and assert_prefixes(after_flush, sample.expected) == written
 
 
 def test_killed_before_the_first_chunk_still_has_the_scenario(new_log, tmp_path) -> None:
@@ -109,7 +115,7 @@ def test_killed_before_the_first_chunk_still_has_the_scenario(new_log, tmp_path)
     contents = read_log(left)
     assert not contents.complete
     assert contents.metadata["scenario"]["name"] == "sample"
-    assert contents.messages == {}
+    assert not any(contents.messages.values())  # every channel, none with a message
 
 
 def test_finalised_file_without_run_metadata_is_not_complete(tmp_path) -> None:
@@ -153,8 +159,11 @@ def test_series_fields_shapes_and_errors(finished) -> None:
     np.testing.assert_array_equal(
         box, [m["obstacles"]["box.1"]["clearance"] for m in expected["/constraints/clearance"]]
     )
-    _, sec = contents.series("/robot/joint_state", "timestamp.sec")
-    assert sec[-1] == 1.0
+    t_tf, t_field = contents.series("/tf", "t")  # the reader's t of a Foxglove message: its log time
+    np.testing.assert_array_equal(t_tf, t_field)
+    np.testing.assert_allclose(t_tf, np.arange(0, 2000, 50) * 1e-3, rtol=0, atol=1e-12)
+    with pytest.raises(LogError, match="not a numeric series"):
+        contents.series("/tf", "transforms")  # a list of objects
     with pytest.raises(LogError, match=r"no topic '/nope'.*topics: /constraints/clearance"):
         contents.series("/nope", "x")
     with pytest.raises(LogError, match=r"no message on /erg/state has a field 'delta_terms\.nope'"):
@@ -196,8 +205,10 @@ def test_not_a_log_raises_log_error_naming_the_file(tmp_path, content: bytes, re
 
 def test_header_only_and_missing_file(finished, tmp_path) -> None:
     path, _ = finished
+    data = path.read_bytes()
+    header_length = int.from_bytes(data[9:17], "little")  # the Header record's content length
     header_only = tmp_path / "header.mcap"
-    header_only.write_bytes(path.read_bytes()[:31])  # magic + Header record (library "ergsim"), nothing else
+    header_only.write_bytes(data[: 8 + 1 + 8 + header_length])  # magic + Header record, nothing else
     with pytest.raises(LogError, match=f"^{re.escape(str(header_only))}: no readable records"):
         read_log(header_only)
     with pytest.raises(LogError, match=r"missing\.mcap: cannot read the log"):

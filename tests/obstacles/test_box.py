@@ -9,6 +9,7 @@ import pytest
 from ergsim import campaign
 from ergsim.erg.constraints import TerminalClearanceConstraint
 from ergsim.erg.prediction import Predictor
+from ergsim.log import decoded
 from ergsim.log.scene import scene_update
 from ergsim.obstacles.box import BoxConstraint, segment_box, signed_distance
 from ergsim.rotations import rotation_from_rpy_deg
@@ -160,7 +161,7 @@ def test_mesh_clearance_of_the_links_lies_inside_the_segment_clearance(robot, pa
 def test_the_drawing_is_the_box(robot) -> None:
     rotation = rotation_from_rpy_deg([10.0, -20.0, 35.0])
     box = BoxConstraint("shelf", [0.4, -0.5, 0.4], [0.4, 0.04, 0.6], rotation, 150.0, 0.01, 0.2)
-    message = scene_update(0.0, robot.create_data().joint_points(Q0), [box], influence=True)
+    message = decoded(scene_update(0.0, robot.create_data().joint_points(Q0), [box], influence=True))
     (entity,) = [e for e in message["entities"] if e["id"] == "shelf"]
     solid, zone = entity["cubes"]
     assert solid["size"] == {"x": 0.4, "y": 0.04, "z": 0.6}

@@ -6,18 +6,16 @@ A new kind (a new module of ergsim.obstacles) is tested here without touching th
 
 from __future__ import annotations
 
-import jsonschema
 import numpy as np
 import pytest
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
 from ergsim._pybullet import pybullet
 from ergsim.campaign import _constraint
+from ergsim.log import decoded
 from ergsim.log.scene import scene_update
-from ergsim.log.schemas import FOXGLOVE_SCENE_UPDATE
 from ergsim.obstacles import KINDS, Placement, group, kind_of
 from tests.conftest import Q0, random_configurations
-
-SCENE = jsonschema.Draft202012Validator(FOXGLOVE_SCENE_UPDATE)
 
 
 def samples(kind, count: int, seed: int = 0):
@@ -95,8 +93,9 @@ def test_the_drawing_is_a_valid_scene_entity(name, robot) -> None:
     obstacles = samples(kind, 3, seed=4)
     points = robot.create_data().joint_points(Q0)
     for influence in (False, True):
-        message = scene_update(0.0, points, obstacles, influence=influence)
-        SCENE.validate(message)
+        built = scene_update(0.0, points, obstacles, influence=influence)
+        SceneUpdate.FromString(built.encode())  # Foxglove's own descriptor parses it
+        message = decoded(built)
         for obstacle in obstacles:
             (entity,) = [e for e in message["entities"] if e["id"] == obstacle.name]
             assert {"key": "kind", "value": name} in entity["metadata"]

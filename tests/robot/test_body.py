@@ -130,20 +130,27 @@ def test_the_meshes_lie_inside_the_capsules(hand: bool, limits) -> None:
 
 
 def test_scene_draws_the_capsules_at_their_radii() -> None:
-    from ergsim.log.scene import SKELETON_RADIUS, scene_update
+    from ergsim.log import decoded
+    from ergsim.log.scene import SKELETON_RADIUS, body_update
+    from ergsim.observers.scene import segment_frames
 
     for robot in (capsule_model(hand=False), RobotModel(PandaDescription(hand=False, payload=PAYLOAD))):
         body = robot.body
-        points = robot.create_data().body_points(Q0)
-        message = scene_update(0.0, points, [], body=body)
-        (entity,) = [e for e in message["entities"] if e["id"] == "robot"]
+        data = robot.create_data()
+        points = data.body_points(Q0)
+        placements = dict(data.link_placements(Q0))
+        frames = [(f, placements[f]) for f in segment_frames(robot)]
+        message = decoded(body_update(0.0, body, points, frames))
+        cylinders = [c for e in message["entities"] for c in e["cylinders"]]
+        spheres = [s for e in message["entities"] for s in e["spheres"]]
         starts, ends = body.segments(points)
         long_enough = np.linalg.norm(ends - starts, axis=1) > 1e-9
         drawn = np.where(body.radii > 0, body.radii, SKELETON_RADIUS)[long_enough]
-        np.testing.assert_allclose([c["size"]["x"] / 2 for c in entity["cylinders"]], drawn, atol=1e-15)
-        diameters = sorted(s["size"]["x"] for s in entity["spheres"])
+        np.testing.assert_allclose([c["size"]["x"] / 2 for c in cylinders], drawn, atol=1e-15)
+        diameters = sorted(s["size"]["x"] for s in spheres)
         if not body.is_skeleton:
             assert max(diameters) == pytest.approx(2 * 0.201)  # the shoulder
             assert 2 * 0.05 in diameters or pytest.approx(2 * 0.092) == max(d for d in diameters if d < 0.3)
-        model = {m["key"]: m["value"] for m in entity["metadata"]}["model"]
-        assert model == ("segments (the paper's model)" if body.is_skeleton else "capsules at their radii")
+        for entity in message["entities"]:
+            model = {m["key"]: m["value"] for m in entity["metadata"]}["model"]
+            assert model == ("segments (the paper's model)" if body.is_skeleton else "capsules at their radii")
