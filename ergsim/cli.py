@@ -474,12 +474,20 @@ def _print_replay_table(results: list[dict]) -> int:
     help="Instead: sweep throughput, CASES runs of the Exp. 3 wall per executor and worker count, "
     "and Ray's overhead per case (--duration: simulated s per case, default 1).",
 )
+@click.option(
+    "--log",
+    "log_costs",
+    is_flag=True,
+    help="Instead: what writing the log costs, medians in µs, this format beside the older JSON one, and in "
+    "a run of the scenario (default Exp. 6; --duration: simulated s, default 3).",
+)
 def bench(
     scenarios: tuple[Path, ...],
     duration: float | None,
     overrides: tuple[str, ...],
     kernel: str,
     sweep_cases: int | None,
+    log_costs: bool,
 ):
     """ERG tick time per scenario (mean, std, p50, p99, max in ms), like the paper's Fig. 14.
 
@@ -495,9 +503,12 @@ def bench(
       ergsim bench scenarios/exp6_human_follow_reference.yaml --kernel both
       ergsim bench scenarios/exp1_obstacle_free.yaml --duration 3 --set rates.erg=1000
       ergsim bench --sweep 8
+      ergsim bench --log
     """
     if sweep_cases is not None:
         return _bench_sweeps(sweep_cases, duration or 1.0)
+    if log_costs:
+        return _bench_log(scenarios, overrides, duration or 3.0)
     from ergsim.bench import PARTS, bench_scenario, floor_ms
     from ergsim.summary import TickStats
 
@@ -543,6 +554,39 @@ def bench(
                 f"{'':<28}{'floor':<8}{'100 steps':<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
                 f"{stats.p99:8.3f}{stats.max:8.3f}  bare aba + gravity rollout, C++"
             )
+
+
+def _bench_log(scenarios: tuple[Path, ...], overrides: tuple[str, ...], duration: float) -> None:
+
+    from ergsim.log.bench import encoding_costs, machine_header, run_costs
+
+    paths = list(scenarios) or [Path("scenarios/exp6_human_follow_reference.yaml")]
+    loaded = _load(paths, overrides, quiet=True)
+    click.echo(machine_header())
+    costs = encoding_costs()
+    click.echo("log writing, median µs per message (Exp. 6's shapes); older = JSON + Python mcap writer")
+    click.echo(f"{'channel':<26}{'this format':>12}{'older':>10}{'older/this':>12}")
+    rates = {"joint_state": "1 kHz", "erg_state": "ERG", "clearance": "ERG", "tf": "ERG, 10 frames"}
+    for name, value in costs.protobuf.items():
+        old = costs.json.get(name)
+        ratio = f"{old / value:12.1f}" if old else f"{'':>12}"
+        click.echo(f"{f'{name} ({rates[name]})':<26}{value:12.2f}{old if old else float('nan'):10.2f}{ratio}")
+    for scenario in loaded:
+        run = run_costs(scenario, duration)
+        click.echo(f"in a run of {scenario.name} ({run.sim_time:g} s simulated, its log written), median µs per call:")
+        click.echo(
+            f"  joint state (1 kHz) {run.median('joint_state'):.2f}, ERG state {run.median('erg_state'):.2f}, "
+            f"clearance {run.median('clearance'):.2f}, /tf {run.median('transforms'):.2f} (ERG rate), "
+            f"/scene {run.median('scene'):.2f} (20 Hz)"
+        )
+        click.echo(
+            f"  every channel per 1 kHz tick: {run.amortised_median_us:.2f} µs (calls × medians), "
+            f"{run.amortised_mean_us:.2f} µs (all the time spent, preemptions and chunk compression included)"
+        )
+        click.echo(
+            f"  building the messages (medians): /tf {run.build_us['tf']:.2f} µs per ERG tick, "
+            f"/scene {run.build_us['scene']:.2f} µs per 20 Hz tick"
+        )
 
 
 def _bench_sweeps(cases: int, duration: float) -> None:
