@@ -81,10 +81,10 @@ def test_text_that_is_not_utf8(tmp_path: Path) -> None:
         files.read_text(path, "scenario")
 
 
-def test_every_kind_has_a_limit_in_the_readme() -> None:
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+def test_every_kind_has_a_limit_in_the_cli_page() -> None:
+    page = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text(encoding="utf-8")
     for kind, limit in files.LIMITS.items():
-        assert f"| {kind} | {files.size_text(limit)} |" in readme, kind
+        assert f"| {kind} | {files.size_text(limit)} |" in page, kind
 
 
 def test_sizes_as_messages_write_them() -> None:

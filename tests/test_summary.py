@@ -1,5 +1,5 @@
 """The typed summary: every path expect: accepts resolves in a real run's summary.json, and
-the README's metric list is the one the declarations give."""
+the metric list of docs/scenarios.md is the one the declarations give."""
 
 from __future__ import annotations
 
@@ -80,8 +80,8 @@ def test_bound_sides_follow_the_declarations() -> None:
     assert sides["min_dsm"] == "lower bound" and sides["dsm_zero_fraction"] == "upper bound"
 
 
-def test_the_readme_lists_the_declared_metrics() -> None:
-    text = (ROOT / "README.md").read_text()
+def test_the_scenario_page_lists_the_declared_metrics() -> None:
+    text = (ROOT / "docs" / "scenarios.md").read_text()
     block = text.split("<!-- metrics:start -->\n", 1)[1].split("<!-- metrics:end -->", 1)[0]
     assert block.strip() == metrics_markdown(tuple(KINDS)).strip(), "update it with: ergsim metrics --markdown"
 
