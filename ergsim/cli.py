@@ -6,7 +6,13 @@ message names the file, the key path and what is wrong; nothing is written); 130
 
 from __future__ import annotations
 
+import contextlib
+import datetime
+import os
+import platform
+import shlex
 import signal
+import subprocess
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -474,12 +480,20 @@ def _print_replay_table(results: list[dict]) -> int:
     help="Instead: sweep throughput, CASES runs of the Exp. 3 wall per executor and worker count, "
     "and Ray's overhead per case (--duration: simulated s per case, default 1).",
 )
+@click.option(
+    "--markdown",
+    "markdown_file",
+    type=click.Path(path_type=Path, dir_okay=False),
+    help="Also write the tables as Markdown to this file (replaced), headed by the command, the machine "
+    "(CPU, cores, load average) and the git commit.",
+)
 def bench(
     scenarios: tuple[Path, ...],
     duration: float | None,
     overrides: tuple[str, ...],
     kernel: str,
     sweep_cases: int | None,
+    markdown_file: Path | None,
 ):
     """ERG tick time per scenario (mean, std, p50, p99, max in ms), like the paper's Fig. 14.
 
@@ -495,9 +509,12 @@ def bench(
       ergsim bench scenarios/exp6_human_follow_reference.yaml --kernel both
       ergsim bench scenarios/exp1_obstacle_free.yaml --duration 3 --set rates.erg=1000
       ergsim bench --sweep 8
+      ergsim bench --kernel both --markdown outputs/bench.md
     """
+    markdown = _BenchMarkdown(markdown_file)
     if sweep_cases is not None:
-        return _bench_sweeps(sweep_cases, duration or 1.0)
+        _bench_sweeps(sweep_cases, duration or 1.0, markdown)
+        return markdown.write()
     from ergsim.bench import PARTS, bench_scenario, floor_ms
     from ergsim.summary import TickStats
 
@@ -509,6 +526,8 @@ def bench(
     click.echo(
         f"{'scenario':<28}{'kernel':<8}{'part':<12}{'mean':>8}{'std':>8}{'p50':>8}{'p99':>8}{'max':>8}  ms per ERG tick"
     )
+    markdown.table("scenario", "kernel", "part", "mean (ms)", "std (ms)", "p50 (ms)", "p99 (ms)", "max (ms)")
+    loops = []
     for index, scenario in enumerate(runs[kernels[0]]):
         results = {}
         for k in kernels:
@@ -525,7 +544,12 @@ def bench(
                     f"{label:<28}{kernel_label:<8}{part:<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
                     f"{stats.p99:8.3f}{stats.max:8.3f}"
                 )
+                markdown.row(label, kernel_label, part, *_ms(stats))
             ticks = len(result.ticks_ms["total"])
+            loops.append(
+                (scenario.name, result.kernel, ticks, f"{result.sim_time:g}", f"{result.wall_time:.2f}")
+                + (f"{result.sim_time / result.wall_time:.2f}",)
+            )
             click.echo(
                 f"{'':<36}{ticks} ticks, {result.sim_time:g} s simulated in {result.wall_time:.2f} s "
                 f"({result.sim_time / result.wall_time:.2f}x real time)"
@@ -536,6 +560,7 @@ def bench(
                 fast, slow = native.stats(part), python.stats(part)
                 ratio = [a / b if b > 0 else float("nan") for a, b in ((slow.mean, fast.mean), (slow.p50, fast.p50))]
                 click.echo(f"{'':<28}{'ratio':<8}{part:<12}{ratio[0]:8.1f}{'':8}{ratio[1]:8.1f}  python / native")
+                markdown.row("", "python / native", part, f"{ratio[0]:.1f}", "", f"{ratio[1]:.1f}", "", "")
         floor = floor_ms(scenario)
         if floor is not None:
             stats = TickStats.of(floor)
@@ -543,9 +568,74 @@ def bench(
                 f"{'':<28}{'floor':<8}{'100 steps':<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
                 f"{stats.p99:8.3f}{stats.max:8.3f}  bare aba + gravity rollout, C++"
             )
+            markdown.row("", "floor", "100 steps of gravity + aba, C++", *_ms(stats))
+    markdown.table("scenario", "kernel", "ERG ticks", "simulated (s)", "wall time (s)", "real-time factor, no log")
+    for loop in loops:
+        markdown.row(*loop)
+    markdown.write()
 
 
-def _bench_sweeps(cases: int, duration: float) -> None:
+class _BenchMarkdown:
+    """The tables ``ergsim bench --markdown FILE`` writes, headed by how and where they were measured."""
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+        self.load_at_start = _load_average()
+        self.lines: list[str] = []
+
+    def table(self, *columns: str) -> None:
+        self.lines += ["", "| " + " | ".join(columns) + " |", "|" + " --- |" * len(columns)]
+
+    def row(self, *cells: object) -> None:
+        self.lines.append("| " + " | ".join(str(cell) for cell in cells) + " |")
+
+    def write(self) -> None:
+        if self.path is not None:
+            header = _measured_on(self.load_at_start, _load_average())
+            self.path.write_text("\n".join([*header, *self.lines]) + "\n", encoding="utf-8")
+            click.echo(f"markdown: {self.path}")
+
+
+def _ms(stats) -> list[str]:
+    """A tick statistic's cells: mean, std, p50, p99, max in ms."""
+    return [f"{value:.3f}" for value in (stats.mean, stats.std, stats.p50, stats.p99, stats.max)]
+
+
+def _load_average() -> str:
+    return ", ".join(f"{value:.2f}" for value in os.getloadavg()) if hasattr(os, "getloadavg") else "unknown"
+
+
+def _measured_on(load_at_start: str, load_at_end: str) -> list[str]:
+    """The header of a machine-dependent table: the command, the date, the machine and the commit."""
+    cpu = platform.processor() or platform.machine()
+    with contextlib.suppress(OSError, StopIteration):  # Linux names the model there
+        cpu = next(
+            line.split(":", 1)[1].strip()
+            for line in Path("/proc/cpuinfo").read_text().splitlines()
+            if line.startswith("model name")
+        )
+
+    def git(*args: str) -> str:
+        try:
+            where = Path(__file__).resolve().parent
+            return subprocess.run(["git", *args], cwd=where, capture_output=True, text=True, timeout=10).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    commit = git("rev-parse", "--short=12", "HEAD") or "unknown (not a git checkout)"
+    if git("status", "--porcelain", "--untracked-files=no"):
+        commit += " with uncommitted changes"
+    when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    return [
+        f"### `ergsim {shlex.join(sys.argv[1:])}`",
+        "",
+        f"Measured {when} on {cpu}, {os.cpu_count()} logical cores ({platform.system()} {platform.release()}); "
+        f"load average (1, 5, 15 min) {load_at_start} at the start, {load_at_end} at the end; commit {commit}; "
+        f"ergsim {__version__}, Python {platform.python_version()}.",
+    ]
+
+
+def _bench_sweeps(cases: int, duration: float, markdown: _BenchMarkdown) -> None:
     import importlib.util
 
     from ergsim.sweep.bench import bench_sweeps
@@ -556,16 +646,26 @@ def _bench_sweeps(cases: int, duration: float) -> None:
     click.echo(f"sweep throughput: {cases} cases of {duration:g} s simulated each, no logs")
     result = bench_sweeps(cases, duration, executors)
     click.echo(f"{'executor':<10}{'workers':>8}{'wall s':>9}{'cases/min':>11}{'start s':>9}")
+    markdown.table("executor", "workers", "wall time (s)", "cases per minute", "Ray start (s)")
     for timing in result["timings"]:
         click.echo(
             f"{timing.executor:<10}{timing.workers:>8}{timing.wall_s:>9.1f}"
             f"{timing.cases_per_minute:>11.1f}{timing.startup_s:>9.1f}"
         )
+        start = f"{timing.startup_s:.1f}" if timing.executor == "ray" else "–"
+        markdown.row(timing.executor, timing.workers, f"{timing.wall_s:.1f}", f"{timing.cases_per_minute:.0f}", start)
+    markdown.table("one-tick cases", "local (s per case)", "ray (s per case)", "Ray's overhead (s per case)")
     for workers, overhead in result["overhead"].items():
         click.echo(
             f"one-tick cases, {workers} worker(s): local {overhead['local_s_per_case']:.3f} s/case, "
             f"ray {overhead['ray_s_per_case']:.3f} s/case, Ray's overhead "
             f"{overhead['ray_overhead_s_per_case']:+.3f} s/case"
+        )
+        markdown.row(
+            f"{workers} worker(s)",
+            f"{overhead['local_s_per_case']:.3f}",
+            f"{overhead['ray_s_per_case']:.3f}",
+            f"{overhead['ray_overhead_s_per_case']:+.3f}",
         )
 
 

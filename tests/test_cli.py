@@ -183,6 +183,19 @@ def test_console_script_exit_codes_and_clean_stdout(tmp_path):
     assert bad.returncode == 2 and "nope.yaml" in bad.stderr
 
 
+@pytest.mark.skipif(not ERGSIM.exists(), reason="the ergsim console script is not installed next to this Python")
+def test_bench_writes_markdown_headed_by_the_machine_and_commit(tmp_path):
+    page = tmp_path / "bench.md"
+    args = [ERGSIM, "bench", short_scenario(tmp_path), "--duration", "0.2", "--kernel", "python", "--markdown", page]
+    done = subprocess.run(args, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    lines = page.read_text().splitlines()
+    assert lines[0].startswith("### `ergsim bench ") and lines[0].endswith(f"--markdown {page}`")
+    assert " logical cores " in lines[2] and "load average (1, 5, 15 min) " in lines[2] and "; commit " in lines[2]
+    assert "| short | python | nf |" in page.read_text()
+    assert any(line.startswith("| short | python | 20 | 0.2 |") for line in lines), lines
+
+
 def test_bench_shorter_than_an_erg_tick(tmp_path):
     result = invoke("bench", short_scenario(tmp_path), "--duration", "0.0001")
     assert result.exit_code == 0, result.output
