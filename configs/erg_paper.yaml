@@ -3,12 +3,12 @@ include: panda.yaml
 robot:
   # The paper's model of the arm: the segments between the joint origins, of no thickness (δ and ζ
   # stand for the links' size). ergsim's default is `panda`, capsules that cover the real links
-  # and the payload, so that δ is a distance from the robot's surface (README, "The robot's body").
+  # and the payload, so that δ is a distance from the robot's surface (docs/body-model.md).
   link_radii: none
 rates: {control: 1000, erg: 100, perception: 100}   # Hz
 erg:
   enabled: true
-  update: safeguarded        # or literal: eq. (12) as written (see README, "The discrete update")
+  update: safeguarded        # or literal: eq. (12) as written (docs/experiments.md, "The discrete update")
   eta: 0.05                  # rad, attraction smoothing, eq. (14)
   prediction: {dt: 0.002, steps: 100}               # s, and samples: a 200 ms horizon
   # Terminal sets after the 200 ms horizon: the paper's energy bound (41), and Gamma(q_v), which keeps

@@ -225,7 +225,7 @@ def run(
 
 
 @main.command()
-@click.option("--markdown", is_flag=True, help="As the README's Markdown table.")
+@click.option("--markdown", is_flag=True, help="As the Markdown table of docs/scenarios.md.")
 def metrics(markdown: bool):
     """List every summary metric that expect: can check, with its unit and bound side.
 

@@ -18,7 +18,7 @@ obstacles:
 expect:
   # The paper saw the wall violated by almost 2 cm near t = 4.3 s on the real robot. In this
   # simulation (perfect model) the repulsion alone keeps the joint segments ~6 cm in front of
-  # the wall and the link shells ~8 mm (README, results table). The bounds state what we measure.
+  # the wall and the link shells ~8 mm (docs/experiments.md, results table). The bounds state what we measure.
   max_violation:
     wall: 0.0                 # m
     torque: 0.0               # Nm

@@ -44,7 +44,7 @@ expect:
     - {from: 25.5, to: 27.0, min_error: {qr_q: 0.03}}
     # The paper: faster than the robot can avoid, the arm constraint is violated, Delta = 0 and
     # q_v stops. Here, with the paper's segments, the robot gets away from a 1.9 m/s strike by
-    # 16-36 mm (README, "event by event"): q0 is struck (q_r inadmissible), Delta = 0 for a
+    # 16-36 mm (docs/experiments.md, "event by event"): q0 is struck (q_r inadmissible), Delta = 0 for a
     # moment, and the robot moves 0.27-0.36 m out of the way, but nothing is violated.
     - {from: 20.4, to: 21.5, at: 21.0, label: strike (gets away), min_reference_clearance: {max: 0.0}, min_dsm: {max: 0.0}, violation_time_s: 0.0, min_clearance: {operator_lower_arm: {min: 0.0, max: 0.05}}, max_ee_displacement: {min: 0.2}}
     - {from: 27.4, to: 28.5, at: 28.0, label: strike (gets away), min_reference_clearance: {max: 0.0}, min_dsm: {max: 0.0}, violation_time_s: 0.0, min_clearance: {operator_lower_arm: {min: 0.0, max: 0.05}}, max_ee_displacement: {min: 0.2}}

@@ -28,7 +28,7 @@ expect:
     # the paper says) and q_v is held (Delta = 0) within 40 ms of the hit (10 ms latency, a 10 ms
     # perception period, a 10 ms ERG period; measured 0 and 25 ms); but the robot, which was
     # moving away, is hit at 0.6 m/s, not at standstill
-    # (README, "event by event").
+    # (docs/experiments.md, "event by event").
     - {from: 20.4, to: 21.5, at: 21.0, label: strike (hit), violation_time_s: {min: 0.3}, hold_delay_s: 0.04, longest_hold_s: {min: 0.5}, max_ee_speed_violated: 0.8, standstill_s: {max: 0.05}}
     - {from: 27.4, to: 28.5, at: 28.0, label: strike (hit), violation_time_s: {min: 0.3}, hold_delay_s: 0.04, longest_hold_s: {min: 0.5}, max_ee_speed_violated: 0.8, standstill_s: {max: 0.05}}
   final_error: {qr_q: 0.15}                      # rad: on its way back to q0 after the 28 s strike (0.077)

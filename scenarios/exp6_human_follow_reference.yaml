@@ -42,7 +42,7 @@ expect:
     - {from: 17.0, to: 17.7, at: 17.3, label: arm near, min_reference_clearance: {max: 0.01}, min_error: {qr_qv: {min: 0.3}}, max_qv_drift: 0.1, violation_time_s: 0.0, min_clearance: {operator_upper_arm: 0.1, operator_lower_arm: 0.1}}
     # The paper: the arm comes in faster than the robot can retreat, the robot stands still for
     # about 1.5 s, a constraint violation at zero energy. Here the paper's segments get away by
-    # 29 mm (README, "event by event"): the robot's pose is struck (q_r inadmissible), Delta = 0
+    # 29 mm (docs/experiments.md, "event by event"): the robot's pose is struck (q_r inadmissible), Delta = 0
     # for a moment, and the robot moves 0.46 m out of the way; nothing is violated.
     - {from: 24.9, to: 27.5, at: 25.2, label: strike (gets away), min_reference_clearance: {max: 0.0}, min_dsm: {max: 0.0}, violation_time_s: 0.0, min_clearance: {operator_lower_arm: {min: 0.0, max: 0.05}}, max_ee_displacement: {min: 0.2}}
     # Following the plate again (rad).

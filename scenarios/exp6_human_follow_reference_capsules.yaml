@@ -17,7 +17,7 @@ expect:
     # of the hit (10 ms latency, 10 ms perception and ERG periods; measured 28 ms) and for
     # about the paper's 1.5 s (measured 1.52 s); but the robot was moving away and is hit at
     # 0.87 m/s, and its PD transient about the held q_v rings on (the hand below 0.01 m/s for
-    # 0.02 s at most), so not at zero energy (README, "event by event").
+    # 0.02 s at most), so not at zero energy (docs/experiments.md, "event by event").
     - {from: 24.9, to: 27.5, at: 25.2, label: strike (hit), violation_time_s: {min: 1.0, max: 2.0}, hold_delay_s: 0.04, longest_hold_s: {min: 1.2, max: 1.8}, max_ee_speed_violated: 1.0, standstill_s: {max: 0.05}}
     - {from: 21.0, to: 24.0, min_error: {qr_q: 0.03}}
   min_clearance:

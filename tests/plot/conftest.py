@@ -5,7 +5,7 @@
 - ``nodsm``: the same with ``obstacles.walls[0].dsm=false``, for overlays (cf. Exps. 2 vs 3).
 - ``off``: the same with the ERG off: the raw step triggers reflexes; no /erg/state.
 - ``literal``: the ERG on with eq. (12) stepped as written at 100 Hz (``erg.update=literal``):
-  too coarse a step, so reflexes fire while /erg/state is logged (README, "The discrete update").
+  too coarse a step, so reflexes fire while /erg/state is logged (docs/experiments.md, "The discrete update").
 - ``truncated``: the first 60 % of ``nodsm``'s bytes, cut before its Δ first reaches 0 (with the
   wall in the DSM, the clearance terminal set holds Δ at 0 earlier).
 

@@ -99,7 +99,7 @@ def test_exp1_without_erg_exceeds_a_torque_or_speed_limit(robot, paper_descripti
 
 @pytest.mark.slow
 def test_exp1_literal_update_at_100hz_overshoots_torque(robot, paper_description, limits, record_property):
-    """The law as written at 100 Hz (README, "The discrete update"): reported, and its first
+    """The law as written at 100 Hz (docs/experiments.md, "The discrete update"): reported, and its first
     step alone commands more than τ_max."""
     status, monitor, _, _ = run_exp1(robot, paper_description, limits, update="literal", duration=4.0)
     violations = {kind: round(value, 4) for kind, value in monitor.max_violation.items() if value > 0}

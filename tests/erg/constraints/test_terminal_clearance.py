@@ -159,7 +159,7 @@ def test_terminal_margin_equals_a_direct_recomputation(robot):
 
 @pytest.mark.slow
 def test_exp3_wall_with_a_narrow_influence_margin_is_held_only_with_the_clearance_set():
-    """The README's narrow-margin case: the Exp. 3 wall with ζ = 0.05 m. With the paper's [energy]
+    """The narrow-margin case of docs/terminal-sets.md: the Exp. 3 wall with ζ = 0.05 m. With the paper's [energy]
     the PD transient after the horizon carries the hand through; with Γ it stays off."""
     from ergsim.scenario import load_scenario
     from ergsim.simulation import simulate
