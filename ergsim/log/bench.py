@@ -17,9 +17,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import os
-import platform
-import subprocess
 import tempfile
 import time
 from collections.abc import Callable
@@ -247,22 +244,3 @@ def run_costs(scenario, duration: float, repeats: int = 2000) -> RunCosts:
         "scene": _median_us(lambda i: scene_update(0.0, points, episode.true_obstacles), max(1, repeats // 10)),
     }
     return RunCosts(scenario.name, calls, calls["joint_state"].size, build, sim_time)
-
-
-def machine_header() -> str:
-    """The machine and the commit the figures were measured on (they depend on both)."""
-    root = Path(__file__).resolve().parents[2]
-    try:
-        commit = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = ""
-    from ergsim import __version__
-
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    cpu = platform.processor() or platform.machine()
-    return (
-        f"machine: {platform.node()}, {os.cpu_count()} CPUs ({cpu}), load {load:.1f}; "
-        f"ergsim {__version__}, commit {commit or 'unknown'}; Python {platform.python_version()}"
-    )
