@@ -20,7 +20,7 @@ from pathlib import Path
 import click
 
 from ergsim import __version__
-from ergsim.errors import ErgsimError
+from ergsim.errors import ErgsimError, ParameterError
 from ergsim.expectations import describe, shown_bound, shown_value
 from ergsim.jobs import terminate_as_interrupt
 
@@ -174,6 +174,16 @@ def main() -> None:
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no per-run report.")
 @click.option("--force", is_flag=True, help="Write into an existing output folder that ergsim did not create.")
 @click.option("--plot", "plot_figures", is_flag=True, help="Draw the paper's figures into OUTPUT/<name>/figures/.")
+@click.option("--live", is_flag=True, help="Serve the run on Foxglove's WebSocket server (127.0.0.1) while it runs.")
+@click.option(
+    "--port", type=click.IntRange(0, 65535), default=None, help="--live: the server's port (default 8765; 0: any free)."
+)
+@click.option(
+    "--pace",
+    type=click.FloatRange(min=0.0),
+    default=None,
+    help="--live: simulated s per wall-clock s (default 1, real time; 2: twice as fast; 0: as fast as it runs).",
+)
 def run(
     scenarios: tuple[Path, ...],
     output: Path,
@@ -182,6 +192,9 @@ def run(
     quiet: bool,
     force: bool,
     plot_figures: bool,
+    live: bool,
+    port: int | None,
+    pace: float | None,
 ):
     """Simulate one or more scenarios; write OUTPUT/<name>/<name>.mcap and summary.json.
 
@@ -190,10 +203,22 @@ def run(
       ergsim run scenarios/exp1_obstacle_free.yaml
       ergsim run scenarios/exp3_wall_with_dsm.yaml --set erg.update=literal -o /tmp/runs --check
       ergsim run scenarios/exp5_human_static_reference.yaml --plot
+      ergsim run scenarios/exp6_human_follow_reference.yaml --live --pace 2
     """
     from ergsim.build import build_world
+    from ergsim.log.live import DEFAULT_PORT, LiveView
     from ergsim.outputs import OutputError
     from ergsim.run import run_scenario
+
+    if not live and (port is not None or pace is not None):
+        _fail("--port and --pace go with --live")
+    view = None
+    if live:
+        view = LiveView(
+            port=DEFAULT_PORT if port is None else port,
+            pace=1.0 if pace is None else pace,
+            announce=lambda line: click.echo(line),
+        )
 
     loaded = _load(scenarios, overrides, quiet)
     _check_outputs(loaded, output, force)
@@ -208,8 +233,8 @@ def run(
     for scenario, world in zip(loaded, worlds, strict=True):
         progress = _Progress(scenario, enabled=not quiet)
         try:
-            result = run_scenario(scenario, output, progress=progress, force=force, world=world)
-        except OutputError as error:
+            result = run_scenario(scenario, output, progress=progress, force=force, world=world, live=view)
+        except (OutputError, ParameterError) as error:
             progress.close()
             _fail(str(error))
         progress.close()

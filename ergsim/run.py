@@ -15,6 +15,7 @@ An interrupted (Ctrl-C) or failed run still finalises its log and writes its sum
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -23,6 +24,7 @@ import ergsim
 from ergsim.build import World, build_world, plant_for, plant_record
 from ergsim.erg.native import kernel_metadata
 from ergsim.log import RunLog, jsonable
+from ergsim.log.live import LiveView
 from ergsim.outputs import check_output, prepare_output, write_json
 from ergsim.scenario import Scenario
 from ergsim.sim.status import COMPLETED, FAILED, INTERRUPTED
@@ -68,12 +70,15 @@ def run_scenario(
     force: bool = False,
     world: World | None = None,
     time_limit_s: float | None = None,
+    live: LiveView | None = None,
 ) -> RunResult:
     """Simulate ``scenario`` and write its log and summary under ``output_root/<name>/``.
 
     ``world`` is the scenario's :func:`~ergsim.build.build_world` if already built (a world
     can run any number of times); by default it is built here. ``time_limit_s``: a run past
-    this wall time ends as ``timed_out`` (:func:`~ergsim.simulation.run_episode`).
+    this wall time ends as ``timed_out`` (:func:`~ergsim.simulation.run_episode`). ``live``: serve
+    the run's channels on Foxglove's WebSocket server while it runs, paced (:mod:`ergsim.log.live`);
+    the server stops after the log is finalised.
 
     Raises :class:`~ergsim.outputs.OutputError` if the folder holds foreign files, and the
     world's errors (bad input), before anything is written. Once the log is open, whatever
@@ -88,7 +93,8 @@ def run_scenario(
     if world is None:
         world = build_world(scenario)
     episode = world.start()
-    with plant_for(episode, mesh=True) as (plant, mesh), StopRequest() as stop:
+    serving = live.serving(scenario.name) if live is not None else nullcontext()
+    with plant_for(episode, mesh=True) as (plant, mesh), StopRequest() as stop, serving as server:
         prepare_output(directory, scenario.name, force)
         log = RunLog(
             log_path,
@@ -106,11 +112,20 @@ def run_scenario(
             perceived_names=list(episode.perceived),
             plant=plant_record(world),
             robot_description=world.robot.description.urdf,
+            live=server.context if server is not None else None,
         )
+        pacer = (server.pacer(log, plant.dt),) if server is not None else ()
         try:
             with log:  # anything raised in here closes the log as failed (interrupted) first
                 summary = run_episode(
-                    episode, plant, mesh, log=log, progress=progress, stop=stop, time_limit_s=time_limit_s
+                    episode,
+                    plant,
+                    mesh,
+                    log=log,
+                    progress=progress,
+                    stop=stop,
+                    observers=pacer,
+                    time_limit_s=time_limit_s,
                 )
                 summary.log = log_path.name
                 data = jsonable(summary.to_json())

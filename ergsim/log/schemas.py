@@ -50,6 +50,8 @@ TF_TOPIC = "/tf"
 
 #: The 3-D scene's topics: each a layer that Foxglove's 3D panel shows or hides.
 SCENE_TOPICS: tuple[str, ...] = (SCENE_TOPIC, ROBOT_SCENE_TOPIC, BODY_SCENE_TOPIC)
+#: The scene topics written once (locked to the /tf frames).
+LATCHED_TOPICS: tuple[str, ...] = (ROBOT_SCENE_TOPIC, BODY_SCENE_TOPIC)
 
 #: The schema name of every channel (Foxglove recognises ``foxglove.*`` by these names).
 SCHEMA_NAMES: dict[str, str] = {

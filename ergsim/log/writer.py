@@ -46,6 +46,7 @@ from ergsim.log.schemas import (
     ERG_STATE_TOPIC,
     EVENTS_TOPIC,
     JOINT_STATE_TOPIC,
+    LATCHED_TOPICS,
     LIMIT_NAMES,
     LOG_LEVELS,
     MAX_TIME,
@@ -220,6 +221,10 @@ class RunLog:
             (:func:`ergsim.build.plant_record`); None (no record) when it is the model.
         robot_description: the URDF the run used, stored as the attachment
             :data:`ROBOT_DESCRIPTION` (``ergsim export --ros2`` publishes it); None for none.
+        live: a foxglove-sdk context that a live view serves (:mod:`ergsim.log.live`): every
+            message goes to its copy of the channel too. A separate context, so that the scene
+            written once can be sent again to a client that subscribes late (:meth:`send_again`)
+            without writing it into the file twice.
     """
 
     def __init__(
@@ -237,6 +242,7 @@ class RunLog:
         compute_parts: Sequence[str] = COMPUTE_PARTS,
         plant: Mapping[str, str] | None = None,
         robot_description: str | None = None,
+        live: foxglove.Context | None = None,
     ) -> None:
         self.path = Path(path)
         constraint_names = names_of("constraint_names", constraint_names)
@@ -302,30 +308,46 @@ class RunLog:
                     log_time=0, create_time=0, name=name, media_type=media_type, data=robot_description.encode()
                 )
             meta = self.channel_metadata
-            self._own = {
-                topic: foxglove.Channel(
-                    topic,
-                    schema=foxglove.Schema(name=SCHEMA_NAMES[topic], encoding="protobuf", data=messages.DESCRIPTOR_SET),
-                    message_encoding="protobuf",
-                    context=self.context,
-                    metadata=meta[topic],
-                )
+            #: The contexts the channels live in: the file's, and a live view's when given.
+            self._contexts = [self.context] if live is None else [self.context, live]
+            own = {
+                topic: [
+                    foxglove.Channel(
+                        topic,
+                        schema=foxglove.Schema(
+                            name=SCHEMA_NAMES[topic], encoding="protobuf", data=messages.DESCRIPTOR_SET
+                        ),
+                        message_encoding="protobuf",
+                        context=context,
+                        metadata=meta[topic],
+                    )
+                    for context in self._contexts
+                ]
                 for topic in OWN_TOPICS
             }
-            self._events = LogChannel(EVENTS_TOPIC, context=self.context, metadata=meta[EVENTS_TOPIC])
-            self._scenes = {
-                topic: SceneUpdateChannel(topic, context=self.context, metadata=meta[topic]) for topic in SCENE_TOPICS
+            self._own = [channel for channels in own.values() for channel in channels]
+            typed = {EVENTS_TOPIC: LogChannel, TF_TOPIC: FrameTransformsChannel}
+            typed |= dict.fromkeys(SCENE_TOPICS, SceneUpdateChannel)
+            copies = {
+                topic: [kind(topic, context=context, metadata=meta[topic]) for context in self._contexts]
+                for topic, kind in typed.items()
             }
-            self._tf = FrameTransformsChannel(TF_TOPIC, context=self.context, metadata=meta[TF_TOPIC])
-            self._typed = [self._events, self._tf, *self._scenes.values()]
+            self._typed = [channel for channels in copies.values() for channel in channels]
         except BaseException:
             self._mcap.close()
             self.partial_path.unlink(missing_ok=True)
             raise
         # The hot channels' raw log(bytes, log_time) (foxglove.Channel.log adds type checks).
-        self._joint_log = self._own[JOINT_STATE_TOPIC].base.log
-        self._erg_log = self._own[ERG_STATE_TOPIC].base.log
-        self._clearance_log = self._own[CLEARANCE_TOPIC].base.log
+        self._joint_log = _tee([c.base.log for c in own[JOINT_STATE_TOPIC]])
+        self._erg_log = _tee([c.base.log for c in own[ERG_STATE_TOPIC]])
+        self._clearance_log = _tee([c.base.log for c in own[CLEARANCE_TOPIC]])
+        self._events = _Typed(copies[EVENTS_TOPIC])
+        self._tf = _Typed(copies[TF_TOPIC])
+        self._scenes = {topic: _Typed(copies[topic]) for topic in SCENE_TOPICS}
+        #: The live view's copies of the scene topics written once (to send them again to a client
+        #: that subscribes later), and what was written on them: topic → (log time ns, message).
+        self._live_scenes = {topic: copies[topic][1] for topic in LATCHED_TOPICS} if live is not None else {}
+        self.latched: dict[str, tuple[int, SceneUpdate]] = {}
         #: (number of joints, measured separately) → the joint state's wire layout.
         self._layouts: dict[tuple[int, bool], messages.PackedDoubles] = {}
         # The fast path's joint count and layout (set by the first joint state).
@@ -538,6 +560,16 @@ class RunLog:
         if not isinstance(message, SceneUpdate):
             raise ParameterError("scene", f"expected a foxglove SceneUpdate, got {type(message).__name__}")
         self._scenes[topic].log(message, log_time=ns)
+        if topic in LATCHED_TOPICS:
+            self.latched[topic] = (ns, message)
+
+    def send_again(self, topic: str) -> None:
+        """Send the last message of a scene topic written once (``/scene/robot``, ``/scene/body``)
+        again, to the live view only (a client that subscribed after it was written); nothing
+        without a live view or before the message was written."""
+        if topic in self._live_scenes and topic in self.latched:
+            ns, message = self.latched[topic]
+            self._live_scenes[topic].log(message, log_time=ns)
 
     def robot(self, t: float, message: SceneUpdate) -> None:
         """Log the ``/scene/robot`` SceneUpdate (:func:`ergsim.log.scene.robot_update`) at t (s)."""
@@ -593,9 +625,10 @@ class RunLog:
         self._joint_log = self._erg_log = self._clearance_log = closed
         self._events = self._tf = _ClosedChannel(closed)
         self._scenes = dict.fromkeys(self._scenes, _ClosedChannel(closed))
+        self._live_scenes = {}
         self._mcap.write_metadata("run", record)
         self._mcap.close()
-        for channel in self._own.values():
+        for channel in self._own:
             _forget(channel)
         for typed in self._typed:
             typed.close()
@@ -621,6 +654,30 @@ class RunLog:
             self.close("interrupted", error="KeyboardInterrupt")
         else:
             self.close("failed", error=f"{type(exc).__name__}: {exc}")
+
+
+def _tee(logs: list) -> object:
+    """One channel's raw log, or a function logging to each copy (a live view's too)."""
+    if len(logs) == 1:
+        return logs[0]
+
+    def log(data: bytes, ns: int) -> None:
+        for each in logs:
+            each(data, ns)
+
+    return log
+
+
+class _Typed:
+    """A typed channel and its copy in a live view's context, logged together."""
+
+    def __init__(self, channels: list) -> None:
+        self.channels = channels
+        self.log = channels[0].log if len(channels) == 1 else self._log
+
+    def _log(self, message, log_time: int) -> None:
+        for channel in self.channels:
+            channel.log(message, log_time=log_time)
 
 
 class _ClosedChannel:
