@@ -208,6 +208,7 @@ FOXGLOVE = Path(__file__).resolve().parents[1].parent / "shared" / "foxglove-sch
 @pytest.mark.skipif(not FOXGLOVE.is_dir(), reason=f"Foxglove's published schemas are not at {FOXGLOVE}")
 def test_scene_and_tf_of_a_real_run_validate_against_foxglove_schemas(finished):
     contents = read_log(finished.log)
+
     def json_form(value):  # as Foxglove's JSON encoding writes it: bytes in base64
         if isinstance(value, bytes):
             return base64.b64encode(value).decode()
