@@ -189,23 +189,6 @@ def bench_rows(
     return records
 
 
-def _machine() -> dict[str, Any]:
-    """Where the bench ran: host, CPU count, load averages (1, 5, 15 min) and the commit, if known."""
-    import os
-    import platform
-    import subprocess
-
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True, timeout=10,
-            cwd=Path(__file__).resolve().parent,
-        ).stdout.strip()  # fmt: skip
-    except (OSError, subprocess.SubprocessError):
-        commit = None
-    load = os.getloadavg() if hasattr(os, "getloadavg") else None
-    return {"host": platform.node(), "cpus": os.cpu_count(), "load": load, "commit": commit}
-
-
 def _bench_cell(p50: Any, rate: Any) -> str:
     if p50 is None or rate is None or (isinstance(p50, float) and not math.isfinite(p50)):
         return "–"
@@ -351,6 +334,9 @@ def compare_command(
     except ScenarioError as error:
         print_problems(error.problems, error.warnings)
         return EXIT_BAD_INPUT
+    from ergsim.cli import _load_average, _measured_on  # the machine header of every measured table
+
+    load_at_start = _load_average()
     rows: list[dict[str, Any]] = []
     for name, cases, logs in groups:
         directory = output if name == "compare" else output / "campaign"
@@ -369,14 +355,10 @@ def compare_command(
         every_case = [case for _, cases, _ in groups for case in cases]
         echo = None if quiet else (lambda line: click.echo(line, err=True))
         records = bench_rows(rows, every_case, bench_duration, bench_scenes, echo)
-        document = {"ergsim": ergsim.__version__, "machine": _machine(), "benches": records}  # load after the benches
+        measured = _measured_on(load_at_start, _load_average())
+        document = {"ergsim": ergsim.__version__, "measured": measured[-1], "benches": records}
         (output / "bench.json").write_text(json.dumps(document, indent=1), encoding="utf-8")
-    machine = _machine()
-    text = [
-        f"ergsim compare, ergsim {ergsim.__version__} at commit {machine['commit'] or 'unknown'} on {machine['host']} "
-        f"({machine['cpus']} CPUs, load {', '.join(f'{x:.2f}' for x in machine['load'] or ())}); "
-        f"{len(methods)} method(s), {len(rows)} run(s)\n"
-    ]
+    text = ["\n".join(_measured_on(load_at_start, _load_average())) + "\n"]
     for group, table in tables(rows):
         text.append(f"## {group}\n\n{table}\n")
     report = "\n".join(text)
