@@ -14,6 +14,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from ergsim.build import Episode, World, build_world, closed_loop, plant_for
 from ergsim.expectations import evaluate
 from ergsim.observers import HumanMetrics, LogWriter, Measure, ModelErrorMetrics, Progress, SafetyMetrics, SceneSampler
@@ -42,6 +44,9 @@ class BareSummary(_Part):
 
     _optional = ("error", "log")
 
+
+#: Below this joint speed (‖q̇‖, rad/s) a torque-filtered robot is at rest at the end of a run.
+REST_SPEED = 0.05
 
 #: Signals that stop a run as Ctrl-C does: SIGINT, and SIGTERM (what `kill`, a job scheduler or
 #: a container runtime sends first).
@@ -163,6 +168,11 @@ def _summary(
     end = max(sim_time - plant.dt, 0.0)
     q_r = episode.reference(end)
     q_v = loop.q_v if episode.governor is not None else q_r
+    # Where the robot should settle: where q_v ends; the torque filter has no q_v (q_v = q_r), and
+    # holds the arm where its barriers stop it: where q ends, if at rest (else not settled).
+    settle_at: np.ndarray | None = q_v
+    if episode.torque_filter is not None:
+        settle_at = plant.q if float(np.linalg.norm(plant.dq)) < REST_SPEED else None
     min_dsm, zero_fraction = safety.delta_stats()
     summary = Summary(
         scenario=scenario.name,
@@ -181,7 +191,7 @@ def _summary(
         max_speed_when_delta_zero=safety.max_speed_when_delta_zero,
         final_error=safety.final_error(q_r, q_v, plant.q),
         max_error=safety.max_error_summary(),
-        time_to_reach_s=safety.time_to_reach(q_v),
+        time_to_reach_s=safety.time_to_reach(settle_at) if settle_at is not None else None,
         max_ee_speed=safety.max_ee_speed,
         final_clearance=safety.final_clearance(plant.q),
         erg_compute_ms=safety.compute_stats(),

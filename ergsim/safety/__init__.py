@@ -12,8 +12,13 @@ the applied reference q_v held until now, towards q_r, the next q_v. The closed 
 - ``cbf``: a control-barrier-function QP filter (proxsuite), :mod:`ergsim.safety.cbf`;
 - ``none``: no layer, q_v = q_r (what ``erg.enabled: false`` means).
 
+``cbf_torque`` (:mod:`ergsim.safety.cbf_torque`) is not such a layer: no governor runs (q_v =
+q_r), and a torque filter between PD + g and the plant changes τ every control tick (the
+loop's ``torque_filter``, :func:`ergsim.build.build_torque_filter`); its tick record is the same
+:class:`GovernorStep`, so the observers and the log see it as they see a layer's.
+
 SSM and the CBF start from the same nominal motion towards q_r (:mod:`ergsim.safety.nominal`)
-and watch the same robot-obstacle pairs (:mod:`ergsim.safety.pairs`); unlike the ERG, they
+and watch the same robot-obstacle pairs (:mod:`ergsim.safety.pairs`; the torque CBF too); unlike the ERG, they
 keep state of their own between ticks, so each run builds its own layer (as it does anyway).
 """
 

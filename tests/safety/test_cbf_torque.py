@@ -191,3 +191,24 @@ def test_parameters_with_complex_roots_are_refused():
     with pytest.raises(ParameterError, match="complex roots"):
         TorqueBarrierParameters(alpha1=10.0, alpha0=100.0)
     TorqueBarrierParameters(alpha1=20.0, alpha0=100.0)  # a double root: critically damped
+
+
+def test_a_closed_loop_run_keeps_the_wall_and_franka_s_limits(tmp_path):
+    """The Exp. 3 wall and a step behind it (qB) on the real PyBullet plant: the filter stops the
+    arm at the barrier, sends no torque beyond τ_max, reaches no reflex, logs q_v = q_r, and the
+    arm settles where the filter holds it (time to reach: where q ends at rest)."""
+    from ergsim.scenario import load_scenario
+    from ergsim.simulation import simulate
+    from tests.runs import wall_scenario_text
+
+    path = tmp_path / "wall.yaml"
+    path.write_text(wall_scenario_text("wall", "torque CBF test, the Exp. 3 wall", 4.0))  # at rest by ~3.4 s
+    summary = simulate(load_scenario(path, ["safety.method=cbf_torque"])).to_json()
+    assert summary["status"] == "completed"
+    assert summary["max_violation"]["wall"] == 0.0
+    assert summary["min_clearance"]["wall"] >= 0.01 - 1e-4  # h = D − δ ≥ 0, to the solver's tolerance
+    assert all(summary["max_violation"][kind] == 0.0 for kind in ("torque", "joint_velocity", "ee_linear_velocity"))
+    assert summary["reflexes"] == []
+    assert summary["final_error"]["qr_qv"] == 0.0 and summary["final_error"]["qr_q"] > 0.1  # qB is behind the wall
+    assert summary["time_to_reach_s"] is not None and summary["kernel"] is None
+    assert summary["erg_compute_ms"]["p50"] > 0  # one record per 1 kHz tick
