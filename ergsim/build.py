@@ -36,8 +36,11 @@ from ergsim.erg.constraints import (
     ObstacleConstraint,
     TerminalClearanceConstraint,
     TerminalEnergyConstraint,
+    TerminalJointRangeConstraint,
+    TerminalSpeedConstraint,
     TorqueConstraint,
 )
+from ergsim.erg.constraints.terminal_limits import LinearisedTail
 from ergsim.erg.native import NativeGovernor, kernel_governor
 from ergsim.obstacles import KINDS
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
@@ -301,6 +304,25 @@ def build_terminal_clearance(world: World) -> list[Constraint]:
     return [TerminalClearanceConstraint(world.robot, scenario.robot.kp, in_dsm, scenario.erg.terminal_clearance_kappa)]
 
 
+def build_terminal_limits(world: World) -> list[Constraint]:
+    """The terminal sets of the robot's own limits among ``erg.terminal``: Γ_q (``joint_range``)
+    and the linearised tail's speed bounds (``speed``), :mod:`ergsim.erg.constraints.terminal_limits`."""
+    scenario = world.scenario
+    erg, limits = scenario.erg, world.limits
+    built: list[Constraint] = []
+    if "joint_range" in erg.terminal:
+        kappa = erg.terminal_joint_range.kappa
+        built.append(TerminalJointRangeConstraint(limits.q_min, limits.q_max, scenario.robot.kp, kappa))
+    if "speed" in erg.terminal:
+        tail = LinearisedTail(world.robot, scenario.robot.kp, scenario.robot.kd)
+        built.append(
+            TerminalSpeedConstraint(
+                tail, limits.dq_max, limits.ee_linear_speed_max, limits.ee_angular_speed_max, erg.terminal_speed.kappa
+            )
+        )
+    return built
+
+
 def build_governor(world: World, perceived: tuple[ObstacleConstraint, ...]) -> Governor | NativeGovernor:
     """The scenario's ERG over the world's constraints and a run's perceived obstacles, computed by
     the kernel of ``erg.kernel`` (:mod:`ergsim.erg.native`; a ParameterError if ``native`` cannot run)."""
@@ -310,7 +332,13 @@ def build_governor(world: World, perceived: tuple[ObstacleConstraint, ...]) -> G
         world.robot,
         scenario.robot.kp,
         scenario.robot.kd,
-        [*world.limit_constraints, *build_terminal_clearance(world), *world.static_obstacles, *perceived],
+        [
+            *world.limit_constraints,
+            *build_terminal_clearance(world),
+            *build_terminal_limits(world),
+            *world.static_obstacles,
+            *perceived,
+        ],
         eta=erg.eta,
         rate=scenario.rates.erg,
         prediction_dt=erg.prediction.dt,

@@ -47,7 +47,7 @@ from ergsim.robot.capsules import panda_link_radii
 from ergsim.sim.status import REFLEX_KINDS
 
 #: The terminal sets a campaign compares, by the name used in tables and JSON lines.
-TERMINAL_SETS = {"paper": ("energy",), "default": ("energy", "clearance")}
+TERMINAL_SETS = {"paper": ("energy",), "default": ("energy", "clearance", "joint_range", "speed")}
 #: The ERG's models of the robot's body a campaign compares: name -> robot.link_radii.
 MODELS = {"segments": "none", "capsules": "panda"}
 #: A violation larger than this counts (m): the tolerance of the paper's wall experiments.
@@ -242,18 +242,26 @@ def run_case(seed: int, terminal: str, model: str = "segments") -> dict:
 
 
 def paired_time_cost(
-    results: Sequence[dict], slower: str = "default", faster: str = "paper", model: str = "segments"
+    results: Sequence[dict],
+    slower: str = "default",
+    faster: str = "paper",
+    model: str = "segments",
+    group: tuple[str, str] | None = None,
 ) -> dict:
     """What terminal set ``slower`` costs in speed against ``faster`` on the same scenes, with
-    the body model ``model``.
+    the body model ``model`` (or, for another campaign's rows, those whose column ``group[0]``
+    is ``group[1]``: the limits campaign's plant).
 
     Medians over reached runs alone compare different scenes; this pairs them: scenes both
     reached, the median of their time difference (s) and of its ratio, and the scenes reached
     by only one of the two.
     """
-    by_job = {
-        (r["seed"], r["terminal"]): r for r in results if r.get("max_violation") is not None and r["model"] == model
-    }
+    column, value = group if group is not None else ("model", model)
+
+    def finished(row: dict) -> bool:
+        return row.get("status") not in (None, "failed")
+
+    by_job = {(r["seed"], r["terminal"]): r for r in results if finished(r) and r.get(column) == value}
     seeds = sorted({seed for seed, terminal in by_job if (seed, slower) in by_job and (seed, faster) in by_job})
     extra, ratio, only_slower, only_faster = [], [], 0, 0
     for seed in seeds:

@@ -573,11 +573,26 @@ def _bench_sweeps(cases: int, duration: float) -> None:
 @click.option("-n", "--scenes", type=click.IntRange(min=1), default=20, show_default=True, help="Random scenes.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the first scene.")
 @click.option(
+    "--kind",
+    type=click.Choice(["static", "limits"]),
+    default="static",
+    show_default=True,
+    help="static: random obstacles across the path; limits: no obstacle, references at and beyond the joint "
+    "range and long fast moves with random payloads and gains (are Franka's limits ever exceeded?).",
+)
+@click.option(
     "--terminal",
     type=click.Choice(["both", "default", "paper"]),
     default="both",
     show_default=True,
-    help="Terminal sets: default = [energy, clearance], paper = [energy], both = compare them.",
+    help="Terminal sets: default = [energy, clearance, joint_range, speed], paper = [energy], both = compare them.",
+)
+@click.option(
+    "--plant",
+    type=click.Choice(["ideal", "identified", "both"]),
+    default="ideal",
+    show_default=True,
+    help="--kind limits: the plant (ideal: the model; identified: plant.preset panda_identified).",
 )
 @click.option(
     "--model",
@@ -608,7 +623,9 @@ def _bench_sweeps(cases: int, duration: float) -> None:
 def campaign(
     scenes: int,
     seed: int,
+    kind: str,
     terminal: str,
+    plant: str,
     model: str,
     jobs: int,
     executor: str,
@@ -619,20 +636,29 @@ def campaign(
     force: bool,
     resume: bool,
 ):
-    """Randomized static-obstacle scenes: are walls, spheres, cylinders and boxes ever violated?
+    """Randomized scenes: are obstacles (--kind static) or Franka's limits (--kind limits) ever violated?
 
-    Each scene (from its seed alone) puts 1-3 obstacles across the joint-space path between
+    A static scene (from its seed alone) puts 1-3 obstacles across the joint-space path between
     two random configurations, with a random influence margin (0.03-0.4 m) and ERG rate
     (100 Hz or 1 kHz), and runs it with the paper's terminal set [energy] and/or ergsim's
-    default [energy, clearance], with the paper's segment model of the arm and/or ergsim's
-    capsules. A sweep (as ergsim sweep): one row per run (rows.jsonl, rows.parquet) and a table;
+    default, with the paper's segment model of the arm and/or ergsim's capsules; the campaign
     exits 1 if a run with the default terminal set violates an obstacle by more than 0.5 mm in
     its own model, if the link meshes of a capsule run do, or if a run fails.
+
+    A limits scene has no obstacle: a reference at, inside or beyond one joint's range, or a long
+    fast move across the workspace, with a random payload (0-3 kg), PD gains and ERG rate, on the
+    ideal and/or the identified plant; the campaign exits 1 if a run with the default terminal
+    set exceeds a limit (torque 1e-3 Nm, joint range 1e-4 rad, speeds 1e-4 rad/s and m/s), trips
+    a reflex or fails.
+
+    Either is a sweep (as ergsim sweep): one row per run (rows.jsonl, rows.parquet) and a table.
 
     \b
     Examples:
       ergsim campaign -n 20 -j 2
       ergsim campaign -n 500 -j 2 --resume           # continue an interrupted campaign
+      ergsim campaign --kind limits -n 500 -j 2
+      ergsim campaign --kind limits -n 200 --plant identified --terminal default
       ergsim campaign -n 500 --executor ray --address auto
       ergsim campaign --case 17 --terminal paper     # re-run one case with logs to plot
     """
@@ -645,8 +671,14 @@ def campaign(
 
     terminals = ["paper", "default"] if terminal == "both" else [terminal]
     models = ["segments", "capsules"] if model == "both" else [model]
+    plants = ["ideal", "identified"] if plant == "both" else [plant]
     if address is not None and executor != "ray":
         _fail("--address is for --executor ray")
+    if kind == "limits":
+        options = RunOptions(logs="none", version=ergsim.__version__)
+        run = SweepRun(executor, jobs, address, resume)
+        _limits_campaign(scenes, seed, terminals, plants, output, case_seed, options, run, quiet, force, resume)
+        return
     if case_seed is not None:
         try:
             prepare_output(output, "campaign", force)
@@ -679,6 +711,122 @@ def campaign(
     for problem in problems:
         click.echo(problem, err=True)
     sys.exit(EXIT_FAILED if problems else EXIT_OK)
+
+
+def _limits_campaign(
+    scenes: int,
+    seed: int,
+    terminals: list[str],
+    plants: list[str],
+    output: Path,
+    case_seed: int | None,
+    options,
+    run,
+    quiet: bool,
+    force: bool,
+    resume: bool,
+) -> None:
+    """``ergsim campaign --kind limits``: the limits scenes as a sweep, their table and verdict."""
+    import ergsim
+    from ergsim import limits_campaign as limits
+    from ergsim.outputs import OutputError, prepare_output
+    from ergsim.sweep.command import execute, prepare_folder
+
+    if case_seed is not None:
+        try:
+            prepare_output(output, "campaign", force)
+        except OutputError as error:
+            _fail(str(error))
+        _limits_case(case_seed, terminals, plants, output)
+        return
+    prepare_folder(output, "campaign", resume, force)
+    seeds = list(range(seed, seed + scenes))
+    cases = limits.sweep_cases(seeds, terminals, plants)
+    title = f"limits campaign: {scenes} scene(s) x {len(terminals)} terminal set(s) x {len(plants)} plant(s)"
+    manifest = {
+        "name": "campaign",
+        "description": f"limits campaign: {scenes} random scenes from seed {seed}",
+        "kind": "limits",
+        "scenes": scenes,
+        "first_seed": seed,
+        "ergsim": ergsim.__version__,
+        "axes": ["shape", "terminal", "plant", "erg_rate", "gain_scale", "payload_mass", "seed"],
+        "metrics": [f"max_violation.{limit}" for limit in limits.LIMIT_TOLERANCES] + ["time_to_reach_s"],
+    }
+    results = execute(cases, options, output, run, title=title, manifest=manifest, quiet=quiet, derive=limits.derive)
+    text = _limits_campaign_table(limits.table(results), scenes, seed, results, terminals, plants)
+    (output / "table.md").write_text(text + "\n")
+    click.echo(text)
+    problems = limits.failures(results)
+    for problem in problems:
+        click.echo(problem, err=True)
+    sys.exit(EXIT_FAILED if problems else EXIT_OK)
+
+
+def _limits_campaign_table(
+    rows: list[dict], scenes: int, seed: int, results: list[dict], terminals: list[str], plants: list[str]
+) -> str:
+    from ergsim import campaign as campaigns
+    from ergsim import limits_campaign as limits
+
+    units = {"torque": "Nm", "joint_position": "rad", "joint_velocity": "rad/s", "ee_linear_velocity": "m/s"}
+    names = list(limits.LIMIT_TOLERANCES)
+    header = (
+        "| plant | terminal set | runs | "
+        + " | ".join(
+            f"{name} > {limits.LIMIT_TOLERANCES[name]:g} (runs, worst {units.get(name, 'rad/s')})" for name in names
+        )
+        + " | runs with reflexes (reflexes) | reached | time to reach, median / p90 (s) | failed |"
+    )
+    lines = [f"Limits campaign: {scenes} scenes from seed {seed}.", "", header, "|" + " --- |" * (len(names) + 7)]
+    for row in rows:
+        cells = " | ".join(f"{row[f'{name}_runs']} ({row[f'{name}_worst']:.4g})" for name in names)
+        lines.append(
+            f"| {row['plant']} | {row['sets']} | {row['runs']} | {cells} | {row['reflex_runs']} ({row['reflexes']}) "
+            f"| {row['reached']} | {row['median_time_to_reach_s']:.2f} / {row['p90_time_to_reach_s']:.2f} "
+            f"| {row['failed']} |"
+        )
+    if len(terminals) == 2:
+        for plant in plants:
+            pair = campaigns.paired_time_cost(results, group=("plant", plant))
+            if pair["scenes"]:
+                lines += [
+                    "",
+                    f"Same scenes ({plant} plant), ergsim's default set against [energy]: of {pair['scenes']} scenes "
+                    f"both reached {pair['both_reached']}, taking a median {pair['median_extra_time_s']:+.2f} s longer "
+                    f"(90th percentile {pair['p90_extra_time_s']:+.2f} s; "
+                    f"median ratio {pair['median_time_ratio']:.2f}); "
+                    f"{pair['only_default_reached']} reached only with the default set, "
+                    f"{pair['only_paper_reached']} only with the paper's.",
+                ]
+    return "\n".join(lines)
+
+
+def _limits_case(case_seed: int, terminals: list[str], plants: list[str], output: Path) -> None:
+    """Write one limits case's scenario files and run them with logs, so they can be plotted."""
+    import yaml as yaml_module
+
+    from ergsim import limits_campaign as limits
+    from ergsim.outputs import OutputError
+    from ergsim.run import run_scenario
+    from ergsim.scenario import load_scenario
+
+    case = limits.generate(case_seed)
+    for terminal, plant in ((t, p) for p in plants for t in terminals):
+        name = f"limits_case_{case_seed}_{terminal}_{plant}"
+        path = output / f"{name}.yaml"
+        if path.exists() and not _read_head(path).startswith("# ergsim campaign case"):
+            _fail(f"{path}: exists and was not written by ergsim campaign; choose another -o")
+        document = case.scenario(limits.TERMINAL_SETS[terminal], plant, name)
+        path.write_text("# ergsim campaign case\n" + yaml_module.safe_dump(document, sort_keys=False))
+        try:
+            result = run_scenario(load_scenario(path), output)
+        except OutputError as error:
+            _fail(str(error))
+        _report(result, quiet=False, show_checks=False)
+        if result.status == "interrupted" or result.stop_requested:
+            click.echo("interrupted: log and summary finalised", err=True)
+            sys.exit(EXIT_INTERRUPTED)
 
 
 def _campaign_table(rows: list[dict], scenes: int, seed: int, paired: dict[str, dict] | None = None) -> str:

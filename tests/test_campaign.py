@@ -251,7 +251,7 @@ def test_the_campaign_is_a_sweep_of_validated_scenes():
     assert first.document["robot"]["q0"] == list(scene.start) and first.document["robot"]["link_radii"] == "none"
     assert cases[2].document["robot"]["link_radii"] == "panda"
     assert first.document["erg"]["terminal"] == ["energy"]
-    assert cases[1].document["erg"]["terminal"] == ["energy", "clearance"]
+    assert cases[1].document["erg"]["terminal"] == ["energy", "clearance", "joint_range", "speed"]
     names = first.meta["obstacles"]
     assert names == [entry["name"] for _, entry in scene.entries]
     row = {f"max_violation.{n}": 0.001 * i for i, n in enumerate(names)}

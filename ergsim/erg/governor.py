@@ -42,7 +42,7 @@ import numpy as np
 
 from ergsim import checks
 from ergsim.erg.constraints.base import Constraint
-from ergsim.erg.navigation import NavigationField, field_step
+from ergsim.erg.navigation import NavigationField, field_step, lands_on_target
 from ergsim.erg.prediction import Prediction, Predictor
 from ergsim.errors import ParameterError
 from ergsim.robot.model import Configuration, RobotModel
@@ -100,6 +100,24 @@ class SafetyEvent:
     message: str
     level: str = "warning"
     data: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class _Target:
+    """Where a step of the update goes: towards ``q_r`` (rad) with reach T_s Δ (rad) and the
+    repulsion ρ^rep at q_v; ``lands`` if the full step's attraction part reaches q_r."""
+
+    q_r: np.ndarray
+    reach: float
+    rho_rep: np.ndarray
+    lands: bool
+
+    def candidate(self, q_v: np.ndarray, step: np.ndarray, fraction: float) -> np.ndarray:
+        """q_v + fraction · step; for a full step that lands on q_r, exactly q_r + T_s Δ ρ^rep
+        (the same point, without the rounding of q_v + (q_r − q_v))."""
+        if self.lands and fraction == 1.0:
+            return self.q_r + self.reach * self.rho_rep
+        return q_v + fraction * step
 
 
 class Governor:
@@ -201,13 +219,16 @@ class Governor:
         predictions = 1
         if delta > 0.0:
             step = self._full_step(q_v, q_r, delta, rho_att, rho_rep)
+            target = _Target(
+                q_r, self.period * delta, rho_rep, lands_on_target(q_v, q_r, self.period * delta, self.navigation.eta)
+            )
             if self.update_mode == "literal" or not np.any(step):  # (a zero step needs no check)
                 fraction = 1.0
             else:
-                fraction, extra = self._safeguard(q, dq, q_v, q_r, config, step)
+                fraction, extra = self._safeguard(q, dq, q_v, q_r, config, step, target)
                 predictions += extra
             if fraction > 0.0:
-                q_v = q_v + fraction * step
+                q_v = target.candidate(q_v, step, fraction)
         end = time.perf_counter()
         return GovernorStep(
             q_v=q_v,
@@ -240,7 +261,14 @@ class Governor:
         return field_step(q_v, q_r, self.period * delta, rho_rep, self.navigation.eta)
 
     def _safeguard(
-        self, q: np.ndarray, dq: np.ndarray, q_v: np.ndarray, q_r: np.ndarray, config: Configuration, step: np.ndarray
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        q_v: np.ndarray,
+        q_r: np.ndarray,
+        config: Configuration,
+        step: np.ndarray,
+        target: _Target,
     ) -> tuple[float, int]:
         """Largest fraction in {1, ½, ¼, …} of ``step`` that keeps q_v admissible; (0, n) if none.
 
@@ -252,7 +280,10 @@ class Governor:
            step has not passed a point where the field turns back. The continuous flow
            q̇_v = ρΔ never crosses such a point; a finite step that does makes q_v chatter
            around the field's equilibrium between attraction and repulsion (seen with a
-           person's arm between the robot and its reference, at 0.4 rad per 10 ms tick);
+           person's arm between the robot and its reference, at 0.4 rad per 10 ms tick).
+           A full step whose attraction reaches q_r lands on q_r exactly (:class:`_Target`),
+           so that there ρ^att is exactly 0 and the test is decided by the repulsion alone,
+           not by the rounding of q_v + (q_r − q_v) (which left ρ·step at ±1e-19);
         3. Δ(q, q̇, q_v⁺) > 0, predicted at ``safeguard_dt`` from the current state.
         """
         constraints = self.dsm_constraints
@@ -265,7 +296,7 @@ class Governor:
         fraction = 1.0
         predictions = 0
         for _ in range(self.max_halvings + 1):
-            candidate = q_v + fraction * step
+            candidate = target.candidate(q_v, step, fraction)
             candidate_config = self.configuration(candidate)
             if all(
                 (margin := c.steady_state_margin(candidate_config)) >= 0.0 or margin >= now

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ergsim.erg.constraints import ObstacleConstraint
+from ergsim.erg.constraints import Constraint, ObstacleConstraint
 from ergsim.erg.governor import Governor, GovernorStep
 from ergsim.errors import ParameterError
 
@@ -36,6 +36,8 @@ NATIVE_CONSTRAINT_KINDS = (
     "ee_velocity",
     "terminal_energy",
     "terminal_clearance",
+    "terminal_joint_range",
+    "terminal_speed",
 )
 #: The order of ``Kernel.tick``'s times, the keys of GovernorStep.compute_ms.
 TIME_PARTS = ("nf", "prediction", "margins", "dsm", "safeguard", "total")
@@ -123,23 +125,37 @@ def _body_arrays(obstacle: ObstacleConstraint, n_points: int) -> tuple[list[int]
     return [int(i) for i in body.starts], [int(i) for i in body.ends], np.array(body.radii), np.array(body.point_radii)
 
 
+def compiled_geometry(obstacle: ObstacleConstraint) -> Any:
+    """The kernel's struct for an obstacle's current geometry (``Wall``, ``Sphere``, ``Cylinder``,
+    ``Box``: the Python attributes by name)."""
+    native = native_module()
+    kind = obstacle.kind
+    if kind == "wall":
+        return native.Wall(normal=obstacle.normal, offset=obstacle.offset)
+    if kind == "sphere":
+        return native.Sphere(center=obstacle.center, radius=obstacle.radius)
+    if kind == "cylinder":
+        return native.Cylinder(start=obstacle.start, end=obstacle.end, radius=obstacle.radius)
+    if kind == "box":
+        return native.Box(center=obstacle.center, rotation=obstacle.rotation, half=obstacle.half)
+    raise NativeUnsupported(f"the obstacle kind {kind!r} is not compiled")  # pragma: no cover - check_supported
+
+
 def compiled_obstacle(obstacle: ObstacleConstraint, n_points: int) -> Any:
-    """The kernel's twin of an obstacle constraint (its kind, κ, δ, ζ, η, body and geometry)."""
+    """The kernel's twin of an obstacle constraint (its geometry, κ, δ, ζ, η and body)."""
     native = native_module()
     starts, ends, radii, point_radii = _body_arrays(obstacle, n_points)
-    compiled = native.Obstacle(
-        getattr(native.ObstacleKind, obstacle.kind),
-        obstacle.kappa,
-        obstacle.delta,
-        obstacle.zeta,
-        obstacle.eta,
-        starts,
-        ends,
-        radii,
-        point_radii,
+    return native.Obstacle(
+        compiled_geometry(obstacle),
+        kappa=obstacle.kappa,
+        delta=obstacle.delta,
+        zeta=obstacle.zeta,
+        eta=obstacle.eta,
+        starts=starts,
+        ends=ends,
+        radii=radii,
+        point_radii=point_radii,
     )
-    sync_obstacle(obstacle, compiled)
-    return compiled
 
 
 def sync_obstacle(obstacle: ObstacleConstraint, compiled: Any) -> None:
@@ -155,6 +171,61 @@ def sync_obstacle(obstacle: ObstacleConstraint, compiled: Any) -> None:
         compiled.set_box(obstacle.center, obstacle.rotation, obstacle.half)
     else:  # pragma: no cover - check_supported refuses it first
         raise NativeUnsupported(f"the obstacle kind {kind!r} is not compiled")
+
+
+def kernel_parameters(reference: Governor) -> Any:
+    """The kernel's ``KernelParameters`` of a Python governor, field by field."""
+    native = native_module()
+    robot = reference.robot
+    predictor, safeguard = reference.predictor, reference.safeguard_predictor
+    parameters = native.KernelParameters()
+    parameters.urdf = robot.description.urdf
+    parameters.ee_offset = np.array(robot.ee_offset[:3, 3])
+    parameters.ee_frame = int(robot.ee_frame_id)
+    parameters.extra_offsets = np.array(robot.body.extra_offsets, dtype=float).reshape(-1, 3)
+    parameters.kp = np.array(predictor.kp, dtype=float)
+    parameters.kd = np.array(predictor.kd, dtype=float)
+    parameters.eta = reference.navigation.eta
+    parameters.period = reference.period
+    parameters.prediction_dt = predictor.dt
+    parameters.prediction_steps = predictor.steps
+    parameters.safeguard_dt = safeguard.dt
+    parameters.safeguard_steps = safeguard.steps
+    parameters.safeguarded = reference.update_mode == "safeguarded"
+    parameters.max_halvings = reference.max_halvings
+    return parameters
+
+
+def compiled_parameters(constraint: Constraint, obstacles: dict[int, int]) -> Any:
+    """The kernel's struct of a constraint's parameters (by the Python attributes' names);
+    ``obstacles`` maps each obstacle constraint (its id) to its index in the kernel."""
+    native = native_module()
+    c = constraint
+    if isinstance(c, ObstacleConstraint):
+        return native.ObstacleTerm(obstacle=obstacles[id(c)])
+    kind = c.kind
+    if kind == "torque":
+        return native.TorqueLimit(tau_max=c.tau_max)
+    if kind == "joint_position":
+        return native.JointRange(q_min=c.q_min, q_max=c.q_max, delta=c.delta, zeta=c.zeta)
+    if kind == "joint_velocity":
+        return native.JointSpeed(dq_max=c.dq_max)
+    if kind == "ee_velocity":
+        return native.EESpeed(linear_max=c.linear_max, angular_max=c.angular_max)
+    if kind == "terminal_energy":
+        return native.TerminalEnergy(e_term=c.e_term)
+    if kind == "terminal_clearance":
+        missing = [o.name for o in c.obstacles if id(o) not in obstacles]
+        if missing:
+            raise NativeUnsupported(f"{c.name}: its obstacles {missing} are not the governor's")
+        return native.TerminalClearance(
+            obstacles=[obstacles[id(o)] for o in c.obstacles], bounds=[c.bounds(o) for o in c.obstacles]
+        )
+    if kind == "terminal_joint_range":
+        return native.TerminalJointRange(q_min=c.q_min, q_max=c.q_max)
+    if kind == "terminal_speed":
+        return native.TerminalSpeed(dq_max=c.dq_max, linear_max=c.linear_max, angular_max=c.angular_max)
+    raise NativeUnsupported(f"the constraint kind {kind!r} ({c.name}) is not compiled")  # pragma: no cover
 
 
 class NativeGovernor:
@@ -174,23 +245,7 @@ class NativeGovernor:
             raise NativeUnsupported(unavailable_reason() or "the compiled kernel is not available")
         self.reference = reference
         robot = reference.robot
-        predictor, safeguard = reference.predictor, reference.safeguard_predictor
-        self.kernel = native.Kernel(
-            robot.description.urdf,
-            np.array(robot.ee_offset[:3, 3]),
-            int(robot.ee_frame_id),
-            np.array(robot.body.extra_offsets, dtype=float).reshape(-1, 3),
-            np.array(predictor.kp, dtype=float),
-            np.array(predictor.kd, dtype=float),
-            reference.navigation.eta,
-            reference.period,
-            predictor.dt,
-            predictor.steps,
-            safeguard.dt,
-            safeguard.steps,
-            reference.update_mode == "safeguarded",
-            reference.max_halvings,
-        )
+        self.kernel = native.Kernel(kernel_parameters(reference))
         if self.kernel.nq != robot.nq:
             raise NativeUnsupported(f"the kernel's model has {self.kernel.nq} joints, the robot {robot.nq}")
         n_points = self.kernel.n_points
@@ -201,26 +256,7 @@ class NativeGovernor:
                 index[id(constraint)] = self.kernel.add_obstacle(compiled_obstacle(constraint, n_points))
                 self.obstacles.append((constraint, self.kernel.obstacle(index[id(constraint)])))
         for c in reference.constraints:
-            kind = c.kind
-            if isinstance(c, ObstacleConstraint):
-                self.kernel.add_obstacle_constraint(c.name, c.kappa, c.dsm, index[id(c)])
-            elif kind == "torque":
-                self.kernel.add_torque(c.name, c.kappa, c.dsm, c.tau_max)
-            elif kind == "joint_position":
-                self.kernel.add_joint_position(c.name, c.kappa, c.dsm, c.q_min, c.q_max, c.delta, c.zeta)
-            elif kind == "joint_velocity":
-                self.kernel.add_joint_velocity(c.name, c.kappa, c.dsm, c.dq_max)
-            elif kind == "ee_velocity":
-                self.kernel.add_ee_velocity(c.name, c.kappa, c.dsm, c.linear_max, c.angular_max)
-            elif kind == "terminal_energy":
-                self.kernel.add_terminal_energy(c.name, c.kappa, c.dsm, c.e_term)
-            elif kind == "terminal_clearance":
-                missing = [o.name for o in c.obstacles if id(o) not in index]
-                if missing:
-                    raise NativeUnsupported(f"{c.name}: its obstacles {missing} are not the governor's")
-                self.kernel.add_terminal_clearance(
-                    c.name, c.kappa, c.dsm, [index[id(o)] for o in c.obstacles], [c.bounds(o) for o in c.obstacles]
-                )
+            self.kernel.add_constraint(c.name, c.kappa, c.dsm, compiled_parameters(c, index))
         self.names = list(self.kernel.dsm_names())
         if self.names != [c.name for c in reference.dsm_constraints]:  # pragma: no cover - a construction bug
             raise NativeUnsupported("the kernel's DSM constraints differ from the governor's")

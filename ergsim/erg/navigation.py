@@ -28,6 +28,13 @@ def field_step(q_v: np.ndarray, q_r: np.ndarray, reach: float, rho_rep: np.ndarr
     return attraction_step + reach * rho_rep
 
 
+def lands_on_target(q_v: np.ndarray, q_r: np.ndarray, reach: float, eta: float) -> bool:
+    """Whether :func:`field_step`'s attraction part of length ``reach`` reaches q_r (its cap of
+    1 applies), or q_v is at q_r already."""
+    distance = float(np.linalg.norm(q_r - q_v))
+    return distance == 0.0 or reach / max(distance, eta) >= 1.0
+
+
 class NavigationField:
     """ρ = ρ^att + Σ_k ρ^rep_k over the constraints that have a repulsion term, eq. (13).
 

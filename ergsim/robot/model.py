@@ -167,6 +167,13 @@ class RobotData:
         velocity = pin.getFrameVelocity(self.model, self.data, self.robot.ee_frame_id, LOCAL_WORLD_ALIGNED)
         return np.array(velocity.vector)
 
+    def ee_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """End-effector Jacobian [J_v; J_ω] with ẋ_e = J q̇ in the base frame (the frame's
+        LOCAL_WORLD_ALIGNED Jacobian, as :meth:`ee_twist`), shape (6, n)."""
+        q = self._q(q)
+        pin.computeJointJacobians(self.model, self.data, q)
+        return np.array(pin.getFrameJacobian(self.model, self.data, self.robot.ee_frame_id, LOCAL_WORLD_ALIGNED))
+
     def ee_pose(self, q: np.ndarray) -> np.ndarray:
         """End-effector pose as a 4×4 homogeneous transform in the base frame."""
         pin.forwardKinematics(self.model, self.data, self._q(q))

@@ -256,7 +256,22 @@ class TerminalClearanceSpec(Spec):
     kappa: Positive = key("its DSM gain", 7.5)
 
 
-TERMINAL_SETS = ("energy", "clearance")
+@spec
+class TerminalJointRangeSpec(Spec):
+    """Γ_q(q_v), the joint-range terminal set: no joint leaves its range after the horizon."""
+
+    kappa: Positive = key("its DSM gain (it scales joules, as the terminal energy's)", 7.5)
+
+
+@spec
+class TerminalSpeedSpec(Spec):
+    """The speed terminal set: the joint and end-effector speeds after the horizon, bounded on
+    the closed loop linearised at q_v."""
+
+    kappa: Positive = key("its DSM gain (it scales rad/s and m/s, as the joint speeds')", 70.0)
+
+
+TERMINAL_SETS = ("energy", "clearance", "joint_range", "speed")
 
 
 def _terminal_sets(value: object) -> tuple[str, ...]:
@@ -296,8 +311,13 @@ class ErgSpec(Spec):
         "auto",
     )
     prediction: PredictionSpec = key("the prediction", hint=" (e.g. {dt: 0.002, steps: 100})")
-    terminal: TerminalSets = key("energy (E_term, eq. 41, if its term is enabled), clearance (Γ)", TERMINAL_SETS)
+    terminal: TerminalSets = key(
+        "energy (E_term, eq. 41, if its term is enabled), clearance (Γ), joint_range (Γ_q), speed (linearised tail)",
+        TERMINAL_SETS,
+    )
     terminal_clearance: TerminalClearanceSpec = key("the clearance terminal set", {})
+    terminal_joint_range: TerminalJointRangeSpec = key("the joint-range terminal set", {})
+    terminal_speed: TerminalSpeedSpec = key("the speed terminal set", {})
     terminal_energy: Annotated[TermSpec, Takes("enabled", "e_term", "kappa")] = _term("terminal energy, eq. (41)")
     torque: Annotated[TermSpec, Takes("enabled", "kappa")] = _term("joint torques, constraint (2)")
     joint_position: Annotated[TermSpec, Takes("enabled", "kappa", "delta", "zeta")] = _term("joint range (3)")
@@ -347,14 +367,6 @@ class JointStep(Spec):
             if check.step is not None and not self.t > check.step:
                 yield ("t",), f"step times must increase strictly: {fmt(self.t)} follows {fmt(check.step)}"
             check.step = self.t
-        limits = check.limits
-        for joint in limits.outside(self.q) if self.ok("q") and limits is not None else ():
-            yield (
-                ("q",),
-                f"outside the joint range at joint {joint + 1} ({fmt(self.q[joint])} rad not in "
-                f"[{fmt(limits.q_min[joint])}, {fmt(limits.q_max[joint])}]): the ERG will stop short",
-                "warning",
-            )
 
 
 @spec
@@ -393,6 +405,9 @@ RESERVED_NAMES = (
     "ee_linear_velocity",
     "ee_angular_velocity",
     "terminal_energy",
+    "terminal_clearance",
+    "terminal_joint_range",
+    "terminal_speed",
     *(kind for kind, _ in OBSTACLE_SPECS.values()),
 )
 """Names an obstacle may not have: they name constraints or obstacle kinds in summary.json."""
@@ -788,6 +803,24 @@ class Document(Spec):
         method = self.safety.method
         return "none" if method == "erg" and not self.erg.enabled else method
 
+    def range_promise(self) -> str:
+        """What happens to a reference outside the joint range: the ERG stops short where its
+        joint-range term and the joint-range terminal set (docs/terminal-limits.md) hold the range
+        before and after the horizon; otherwise nothing keeps the arm from passing the limit."""
+        method = self.safety_method
+        if method == "none":
+            return "the ERG is off (erg.enabled: false), so PD+g drives the arm past the limit (a Franka reflex)"
+        if method != "erg":
+            return f"safety.method {method} does not hold the joint range after a step; the arm may pass the limit"
+        if not self.erg.joint_position.enabled:
+            return "erg.joint_position is disabled, so nothing holds the range: the arm may pass the limit"
+        if "joint_range" not in self.erg.terminal:
+            return (
+                "erg.terminal has no joint_range, so the range is held over the horizon only and the arm may "
+                "pass the limit after it (a Franka reflex)"
+            )
+        return "the ERG will stop short"
+
     def plain(self, data: dict[str, Any]) -> dict[str, Any]:
         """As :meth:`Spec.plain`, without ``plant`` when there is none (the resolved scenario of a
         run whose plant is the model is what it was before the section existed)."""
@@ -797,11 +830,24 @@ class Document(Spec):
         return plain
 
     def problems(self, check: Check) -> Iterator[Rule]:
-        """The navigation field alone needs the ERG's parameters (``erg.enabled``). The robot must
-        not start inside a static obstacle or its static margin δ (with the scenario's body
-        model); a reference step there is a warning (the ERG stops short)."""
+        """The navigation field alone needs the ERG's parameters (``erg.enabled``). A reference
+        step outside the joint range is a warning that says whether the ERG holds the range
+        there (:meth:`range_promise`). The robot must not start inside a static obstacle or its
+        static margin δ (with the scenario's body model); a reference step there is a warning
+        (the ERG stops short)."""
         if self.ok("safety", "erg") and self.safety.method == "nf_only" and not self.erg.enabled:
             yield ("safety", "method"), "nf_only uses the ERG's navigation field: erg.enabled must be true"
+        limits = check.limits
+        if self.ok("reference", "erg", "safety") and limits is not None and limits.ordered:
+            promise = self.range_promise()
+            for i, step in enumerate(self.reference.joint_steps):
+                for joint in limits.outside(step.q):
+                    yield (
+                        ("reference", "joint_steps", i, "q"),
+                        f"outside the joint range at joint {joint + 1} ({fmt(step.q[joint])} rad not in "
+                        f"[{fmt(limits.q_min[joint])}, {fmt(limits.q_max[joint])}]): {promise}",
+                        "warning",
+                    )
         if not self.ok("robot", "obstacles") or not self.obstacles.all:
             return
         if check.failed(("robot",), ("obstacles",)):

@@ -6,20 +6,16 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
+#include <nanobind/stl/variant.h>
 #include <nanobind/stl/vector.h>
+
+#include <limits>
 
 #include "kernel.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
-using ergsim::Body;
-using ergsim::Kernel;
-using ergsim::Matrix;
-using ergsim::Matrix3X;
-using ergsim::Obstacle;
-using ergsim::ObstacleKind;
-using ergsim::Vec;
-using ergsim::Vec3;
+using namespace ergsim;
 
 namespace {
 
@@ -32,9 +28,11 @@ Body make_body(const std::vector<int>& starts, const std::vector<int>& ends, con
   return Body{starts, ends, radii, point_radii};
 }
 
-Obstacle make_obstacle(ObstacleKind kind, double kappa, double delta, double zeta, double eta, const Body& body) {
-  Obstacle o{kind, kappa, delta, zeta, eta, body};
-  return o;
+template <typename T>
+T& geometry_of(Obstacle& o, const char* kind) {
+  T* geometry = std::get_if<T>(&o.geometry);
+  if (geometry == nullptr) throw std::invalid_argument(std::string("this obstacle is not a ") + kind);
+  return *geometry;
 }
 
 Matrix3X points_from(const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>& points) {
@@ -54,33 +52,60 @@ nb::ndarray<nb::numpy, double> to_numpy(const Matrix& m, std::vector<size_t> sha
 NB_MODULE(_native, m) {
   m.doc() = "ergsim's compiled ERG kernel (C++, Pinocchio): the method of ergsim.erg, parity-tested against it";
 
-  nb::enum_<ObstacleKind>(m, "ObstacleKind")
-      .value("wall", ObstacleKind::wall)
-      .value("sphere", ObstacleKind::sphere)
-      .value("cylinder", ObstacleKind::cylinder)
-      .value("box", ObstacleKind::box);
+  // The obstacle geometries (ergsim/obstacles/), by their Python attribute names.
+  nb::class_<Wall>(m, "Wall")
+      .def(nb::init<Vec3, double>(), "normal"_a, "offset"_a)
+      .def_rw("normal", &Wall::normal)
+      .def_rw("offset", &Wall::offset);
+  nb::class_<Sphere>(m, "Sphere")
+      .def(nb::init<Vec3, double>(), "center"_a, "radius"_a)
+      .def_rw("center", &Sphere::center)
+      .def_rw("radius", &Sphere::radius);
+  nb::class_<Cylinder>(m, "Cylinder")
+      .def(nb::init<Vec3, Vec3, double>(), "start"_a, "end"_a, "radius"_a)
+      .def_rw("start", &Cylinder::start)
+      .def_rw("end", &Cylinder::end)
+      .def_rw("radius", &Cylinder::radius);
+  nb::class_<Box>(m, "Box")
+      .def(nb::init<Vec3, Mat3, Vec3>(), "center"_a, "rotation"_a, "half"_a)
+      .def_rw("center", &Box::center)
+      .def_rw("rotation", &Box::rotation)
+      .def_rw("half", &Box::half);
 
   nb::class_<Obstacle>(m, "Obstacle")
       .def(
           "__init__",
-          [](Obstacle* self, ObstacleKind kind, double kappa, double delta, double zeta, double eta,
+          [](Obstacle* self, const Geometry& geometry, double kappa, double delta, double zeta, double eta,
              const std::vector<int>& starts, const std::vector<int>& ends, const Vec& radii, const Vec& point_radii) {
-            new (self) Obstacle(make_obstacle(kind, kappa, delta, zeta, eta, make_body(starts, ends, radii, point_radii)));
+            new (self) Obstacle{kappa, delta, zeta, eta, make_body(starts, ends, radii, point_radii), geometry};
           },
-          "kind"_a, "kappa"_a, "delta"_a, "zeta"_a, "eta"_a, "starts"_a, "ends"_a, "radii"_a, "point_radii"_a)
-      .def("set_wall", [](Obstacle& o, const Vec3& normal, double offset) { o.normal = normal; o.offset = offset; })
-      .def("set_sphere", [](Obstacle& o, const Vec3& center, double radius) { o.center = center; o.radius = radius; })
+          "geometry"_a, "kappa"_a, "delta"_a, "zeta"_a, "eta"_a, "starts"_a, "ends"_a, "radii"_a, "point_radii"_a)
+      // Moving an obstacle (people's parts, every tick): its kind's geometry in place.
+      .def("set_wall",
+           [](Obstacle& o, const Vec3& normal, double offset) {
+             Wall& w = geometry_of<Wall>(o, "wall");
+             w.normal = normal;
+             w.offset = offset;
+           })
+      .def("set_sphere",
+           [](Obstacle& o, const Vec3& center, double radius) {
+             Sphere& s = geometry_of<Sphere>(o, "sphere");
+             s.center = center;
+             s.radius = radius;
+           })
       .def("set_cylinder",
            [](Obstacle& o, const Vec3& start, const Vec3& end, double radius) {
-             o.start = start;
-             o.end = end;
-             o.radius = radius;
+             Cylinder& c = geometry_of<Cylinder>(o, "cylinder");
+             c.start = start;
+             c.end = end;
+             c.radius = radius;
            })
       .def("set_box",
-           [](Obstacle& o, const Vec3& center, const ergsim::Mat3& rotation, const Vec3& half) {
-             o.center = center;
-             o.rotation = rotation;
-             o.half = half;
+           [](Obstacle& o, const Vec3& center, const Mat3& rotation, const Vec3& half) {
+             Box& b = geometry_of<Box>(o, "box");
+             b.center = center;
+             b.rotation = rotation;
+             b.half = half;
            })
       .def("entries", &Obstacle::entries)
       .def(
@@ -138,23 +163,62 @@ NB_MODULE(_native, m) {
       },
       "start"_a, "end"_a, "center"_a, "rotation"_a, "half"_a);
 
+  // The constraint kinds (ergsim/erg/constraints/), by their Python attribute names.
+  nb::class_<TorqueLimit>(m, "TorqueLimit").def(nb::init<Vec>(), "tau_max"_a).def_rw("tau_max", &TorqueLimit::tau_max);
+  nb::class_<JointRange>(m, "JointRange")
+      .def(nb::init<Vec, Vec, double, double>(), "q_min"_a, "q_max"_a, "delta"_a, "zeta"_a)
+      .def_rw("q_min", &JointRange::q_min)
+      .def_rw("q_max", &JointRange::q_max)
+      .def_rw("delta", &JointRange::delta)
+      .def_rw("zeta", &JointRange::zeta);
+  nb::class_<JointSpeed>(m, "JointSpeed").def(nb::init<Vec>(), "dq_max"_a).def_rw("dq_max", &JointSpeed::dq_max);
+  nb::class_<EESpeed>(m, "EESpeed")
+      .def(nb::init<double, double>(), "linear_max"_a, "angular_max"_a)
+      .def_rw("linear_max", &EESpeed::linear_max)
+      .def_rw("angular_max", &EESpeed::angular_max);
+  nb::class_<TerminalEnergy>(m, "TerminalEnergy")
+      .def(nb::init<double>(), "e_term"_a)
+      .def_rw("e_term", &TerminalEnergy::e_term);
+  nb::class_<TerminalClearance>(m, "TerminalClearance")
+      .def(nb::init<std::vector<int>, std::vector<Vec>>(), "obstacles"_a, "bounds"_a)
+      .def_rw("obstacles", &TerminalClearance::obstacles)
+      .def_rw("bounds", &TerminalClearance::bounds);
+  nb::class_<TerminalJointRange>(m, "TerminalJointRange")
+      .def(nb::init<Vec, Vec>(), "q_min"_a, "q_max"_a)
+      .def_rw("q_min", &TerminalJointRange::q_min)
+      .def_rw("q_max", &TerminalJointRange::q_max);
+  nb::class_<TerminalSpeed>(m, "TerminalSpeed")
+      .def(nb::init<Vec, double, double>(), "dq_max"_a, "linear_max"_a, "angular_max"_a)
+      .def_rw("dq_max", &TerminalSpeed::dq_max)
+      .def_rw("linear_max", &TerminalSpeed::linear_max)
+      .def_rw("angular_max", &TerminalSpeed::angular_max);
+  nb::class_<ObstacleTerm>(m, "ObstacleTerm").def(nb::init<int>(), "obstacle"_a).def_rw("obstacle", &ObstacleTerm::obstacle);
+
+  // The governor's parameters, set by name (NativeGovernor).
+  nb::class_<KernelParameters>(m, "KernelParameters")
+      .def(nb::init<>())
+      .def_rw("urdf", &KernelParameters::urdf)
+      .def_rw("ee_offset", &KernelParameters::ee_offset)
+      .def_rw("ee_frame", &KernelParameters::ee_frame)
+      .def_rw("extra_offsets", &KernelParameters::extra_offsets)
+      .def_rw("kp", &KernelParameters::kp)
+      .def_rw("kd", &KernelParameters::kd)
+      .def_rw("eta", &KernelParameters::eta)
+      .def_rw("period", &KernelParameters::period)
+      .def_rw("prediction_dt", &KernelParameters::prediction_dt)
+      .def_rw("prediction_steps", &KernelParameters::prediction_steps)
+      .def_rw("safeguard_dt", &KernelParameters::safeguard_dt)
+      .def_rw("safeguard_steps", &KernelParameters::safeguard_steps)
+      .def_rw("safeguarded", &KernelParameters::safeguarded)
+      .def_rw("max_halvings", &KernelParameters::max_halvings);
+
   nb::class_<Kernel>(m, "Kernel")
-      .def(nb::init<const std::string&, const Vec3&, int, const Matrix&, const Vec&, const Vec&, double, double, double,
-                    int, double, int, bool, int>(),
-           "urdf"_a, "ee_offset"_a, "ee_frame"_a, "extra_offsets"_a, "kp"_a, "kd"_a, "eta"_a, "period"_a,
-           "prediction_dt"_a, "prediction_steps"_a, "safeguard_dt"_a, "safeguard_steps"_a, "safeguarded"_a,
-           "max_halvings"_a)
+      .def(nb::init<const KernelParameters&>(), "parameters"_a)
       .def_prop_ro("nq", &Kernel::nq)
       .def_prop_ro("n_points", &Kernel::n_points)
       .def("add_obstacle", &Kernel::add_obstacle, "obstacle"_a)
       .def("obstacle", [](Kernel& k, int i) -> Obstacle& { return k.obstacle(i); }, nb::rv_policy::reference_internal)
-      .def("add_torque", &Kernel::add_torque)
-      .def("add_joint_position", &Kernel::add_joint_position)
-      .def("add_joint_velocity", &Kernel::add_joint_velocity)
-      .def("add_ee_velocity", &Kernel::add_ee_velocity)
-      .def("add_terminal_energy", &Kernel::add_terminal_energy)
-      .def("add_terminal_clearance", &Kernel::add_terminal_clearance)
-      .def("add_obstacle_constraint", &Kernel::add_obstacle_constraint)
+      .def("add_constraint", &Kernel::add_constraint, "name"_a, "kappa"_a, "dsm"_a, "parameters"_a)
       .def("dsm_names", &Kernel::dsm_names)
       .def_prop_ro("workspace_allocations", &Kernel::workspace_allocations)
       .def("body_points",
@@ -172,6 +236,12 @@ NB_MODULE(_native, m) {
            [](Kernel& k, const Vec& q_v) {
              Vec out(k.n_dsm());
              k.steady_state_margins(q_v, out.data());
+             return out;
+           })
+      .def("tail_speed_bounds",
+           [](Kernel& k, const Vec& q_v, const Vec& q, const Vec& dq) {
+             Vec out(k.nq() + 2);
+             if (!k.tail_speed_bounds(q_v, q, dq, out.data())) out.setConstant(std::numeric_limits<double>::infinity());
              return out;
            })
       .def(

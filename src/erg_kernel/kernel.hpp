@@ -3,18 +3,29 @@
 // the paper's equation numbers. The Python classes are the reference and explain the method; this
 // file mirrors them operation by operation, so that both agree to rounding.
 //
+// Each constraint kind and each obstacle geometry is one struct with named fields (the Python
+// class's attributes); a constraint holds one of them in a std::variant and every per-kind
+// computation (repulsion, margin over the horizon, terminal margin, steady state) is a std::visit.
+//
 // Real time: every buffer a tick uses is allocated when the kernel is built (or when an obstacle
 // or constraint is added); `workspace_allocations()` counts the (re)allocations of those buffers,
-// and a tick after the first never adds to it (tests/erg/test_native.py).
+// and a tick after the first never adds to it (tests/erg/test_native.py). The linearised tail of
+// the speed terminal set uses Eigen matrices of bounded size (at most 2 x 7 states), which live
+// on the stack: no heap allocation either.
 #pragma once
 
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/SVD>
-#include <string>
+#include <complex>
 #include <deque>
+#include <string>
+#include <variant>
 #include <vector>
 
 #include "geometry.hpp"
@@ -35,22 +46,34 @@ struct Body {
   int segments() const { return int(starts.size()); }
 };
 
-// The obstacle kinds of ergsim/obstacles/ (WallConstraint, SphereConstraint, CylinderConstraint,
-// BoxConstraint): an InfluenceConstraint with delta, zeta, eta and the body it is kept off.
-enum class ObstacleKind { wall, sphere, cylinder, box };
+// --- obstacle geometries (the kinds of ergsim/obstacles/) ----------------------------------------
 
+struct Wall {  // WallConstraint: c . p <= d
+  Vec3 normal = Vec3::UnitZ();  // c^w, unit, into the forbidden side
+  double offset = 0.0;          // d^w, m
+};
+struct Sphere {  // SphereConstraint
+  Vec3 center = Vec3::Zero();  // m
+  double radius = 0.0;         // m
+};
+struct Cylinder {  // CylinderConstraint: the axis c0 -> c1
+  Vec3 start = Vec3::Zero(), end = Vec3::Zero();  // m
+  double radius = 0.0;                            // m
+};
+struct Box {  // BoxConstraint
+  Vec3 center = Vec3::Zero();        // m
+  Mat3 rotation = Mat3::Identity();  // its axes as columns
+  Vec3 half = Vec3::Zero();          // half edge lengths, m
+};
+using Geometry = std::variant<Wall, Sphere, Cylinder, Box>;
+
+// An ObstacleConstraint: an InfluenceConstraint with delta, zeta, eta, the body it is kept off and
+// its kind's geometry.
 struct Obstacle {
-  ObstacleKind kind;
   double kappa, delta, zeta, eta;
   Body body;
-  Vec3 normal = Vec3::Zero();  // wall: c^w, unit, into the forbidden side
-  double offset = 0.0;         // wall: d^w, m
-  Vec3 center = Vec3::Zero();  // sphere, box: m
-  double radius = 0.0;         // sphere, cylinder: m
-  Vec3 start = Vec3::Zero(), end = Vec3::Zero();  // cylinder: the axis c0 -> c1, m
-  Mat3 rotation = Mat3::Identity();               // box: its axes as columns
-  Vec3 half = Vec3::Zero();                       // box: half edge lengths, m
-  bool per_point() const { return kind == ObstacleKind::wall; }
+  Geometry geometry;
+  bool per_point() const { return std::holds_alternative<Wall>(geometry); }
   int entries() const { return per_point() ? int(body.point_radii.size()) : body.segments(); }
   // max((zeta - distance) / (zeta - delta), 0), eqs. (16), (21), (25), (29).
   double amplitude(double distance) const { return std::max((zeta - distance) / (zeta - delta), 0.0); }
@@ -64,15 +87,63 @@ void obstacle_clearances(const Obstacle& o, const Matrix3X& points, double* out,
                          Matrix3X* direction = nullptr);
 double obstacle_clearance(const Obstacle& o, const Matrix3X& points, double* scratch);
 
-// The constraints of ergsim/erg/constraints/ in the governor's order.
-enum class ConstraintKind { torque, joint_position, joint_velocity, ee_velocity, terminal_energy, terminal_clearance, obstacle };
+// --- constraint kinds (ergsim/erg/constraints/), the Python classes' attributes -----------------
+
+struct TorqueLimit {  // TorqueConstraint, eq. (34)
+  Vec tau_max;        // Nm
+};
+struct JointRange {  // JointPositionConstraint, eqs. (16), (35)
+  Vec q_min, q_max;  // rad
+  double delta, zeta;
+};
+struct JointSpeed {  // JointVelocityConstraint, eq. (36)
+  Vec dq_max;        // rad/s
+};
+struct EESpeed {                     // EEVelocityConstraint, eq. (37)
+  double linear_max, angular_max;    // m/s, rad/s
+};
+struct TerminalEnergy {  // TerminalEnergyConstraint, eq. (41)
+  double e_term;         // J
+};
+struct TerminalClearance {      // TerminalClearanceConstraint: Gamma(q_v) - V
+  std::vector<int> obstacles;   // indices into the kernel's obstacles
+  std::vector<Vec> bounds;      // b per clearance entry of each, m / sqrt(J)
+};
+struct TerminalJointRange {  // TerminalJointRangeConstraint: Gamma_q(q_v) - V
+  Vec q_min, q_max;          // rad (K_P is the kernel's)
+};
+struct TerminalSpeed {               // TerminalSpeedConstraint: the linearised tail's speed bounds
+  Vec dq_max;                        // rad/s
+  double linear_max, angular_max;    // m/s, rad/s
+};
+struct ObstacleTerm {  // an obstacle kind's constraint, eqs. (38)-(40)
+  int obstacle;        // index into the kernel's obstacles
+};
+using ConstraintParameters = std::variant<TorqueLimit, JointRange, JointSpeed, EESpeed, TerminalEnergy,
+                                          TerminalClearance, TerminalJointRange, TerminalSpeed, ObstacleTerm>;
 
 struct Constraint {
-  ConstraintKind kind;
   std::string name;
   double kappa;
   bool dsm;
-  int obstacle = -1;  // ConstraintKind::obstacle: index into the kernel's obstacles
+  ConstraintParameters parameters;
+};
+
+// The governor's parameters (Governor.__init__ and its Predictors), bound by name.
+struct KernelParameters {
+  std::string urdf;                       // the model's URDF text (RobotModel.description.urdf)
+  Vec3 ee_offset = Vec3::Zero();          // end-effector point in the frame of joint n, m
+  int ee_frame = 0;                       // the end-effector frame's id
+  Matrix extra_offsets = Matrix(0, 3);    // the body's extra points in the frame of joint n (e x 3), m
+  Vec kp, kd;                             // PD gains, Nm/rad and Nm s/rad
+  double eta = 0.05;                      // rad, eq. (14)
+  double period = 0.01;                   // s, the ERG's update period
+  double prediction_dt = 0.002;           // s
+  int prediction_steps = 100;
+  double safeguard_dt = 0.001;            // s
+  int safeguard_steps = 200;
+  bool safeguarded = true;
+  int max_halvings = 10;
 };
 
 // One configuration q (ergsim.robot.model.Configuration): points always, the rest on demand.
@@ -102,27 +173,42 @@ struct TickTimes {
   double nf = 0, prediction = 0, margins = 0, dsm = 0, safeguard = 0, total = 0;  // ms
 };
 
+// The closed loop linearised about q_v (ergsim.erg.constraints.terminal_limits.LinearisedTail),
+// in matrices of at most 2 x MAX_TAIL_JOINTS states: the modes of A, their LU factorisation and
+// the speed outputs of each mode, cached for the last q_v.
+constexpr int MAX_TAIL_JOINTS = 7;
+constexpr int MAX_TAIL_STATES = 2 * MAX_TAIL_JOINTS;
+using TailMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_STATES, MAX_TAIL_STATES>;
+using TailComplexMatrix =
+    Eigen::Matrix<std::complex<double>, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_STATES, MAX_TAIL_STATES>;
+using TailComplexVector = Eigen::Matrix<std::complex<double>, Eigen::Dynamic, 1, 0, MAX_TAIL_STATES, 1>;
+using TailOutputs = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_JOINTS + 2, MAX_TAIL_STATES>;
+using JointMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_JOINTS, MAX_TAIL_JOINTS>;
+
+struct TailWorkspace {
+  Vec q_v;             // the q_v the modes are for
+  bool cached = false;
+  bool ok = false;     // the eigen-decomposition succeeded
+  JointMatrix mass;
+  Eigen::LLT<JointMatrix> mass_llt;
+  TailMatrix a;
+  Eigen::EigenSolver<TailMatrix> eigen;
+  Eigen::PartialPivLU<TailComplexMatrix> modes_lu;
+  TailOutputs outputs;  // (n + 2) x 2n: |qdot_j|, ||J_v w||, ||J_w w|| of each mode's velocity part
+  TailComplexVector state, coefficients;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;
+};
+
 class Kernel {
  public:
-  Kernel(const std::string& urdf, const Vec3& ee_offset, int ee_frame, const Matrix& extra_offsets, const Vec& kp,
-         const Vec& kd, double eta, double period, double prediction_dt, int prediction_steps, double safeguard_dt,
-         int safeguard_steps, bool safeguarded, int max_halvings);
+  explicit Kernel(const KernelParameters& parameters);
 
   int nq() const { return n_; }
   int n_points() const { return n_points_; }
 
   // Building the constraint list (in the governor's order).
-  void set_robot_body(const Body& body) { robot_body_ = body; }
   int add_obstacle(const Obstacle& obstacle);
-  void add_torque(const std::string& name, double kappa, bool dsm, const Vec& tau_max);
-  void add_joint_position(const std::string& name, double kappa, bool dsm, const Vec& q_min, const Vec& q_max,
-                          double delta, double zeta);
-  void add_joint_velocity(const std::string& name, double kappa, bool dsm, const Vec& dq_max);
-  void add_ee_velocity(const std::string& name, double kappa, bool dsm, double linear_max, double angular_max);
-  void add_terminal_energy(const std::string& name, double kappa, bool dsm, double e_term);
-  void add_terminal_clearance(const std::string& name, double kappa, bool dsm, const std::vector<int>& obstacles,
-                              const std::vector<Vec>& bounds);
-  void add_obstacle_constraint(const std::string& name, double kappa, bool dsm, int obstacle);
+  void add_constraint(const std::string& name, double kappa, bool dsm, const ConstraintParameters& parameters);
 
   Obstacle& obstacle(int i) { return obstacles_.at(i); }
   const std::vector<Constraint>& constraints() const { return constraints_; }
@@ -140,6 +226,9 @@ class Kernel {
                 Trajectory* trajectory = nullptr);
   // The steady-state margins of the DSM constraints at q_v, in DSM order.
   void steady_state_margins(const Vec& q_v, double* out);
+  // The linearised tail's speed bounds (LinearisedTail.speed_bounds): n + 2 entries into `out`;
+  // false if the modes could not be computed.
+  bool tail_speed_bounds(const Vec& q_v, const Vec& q, const Vec& dq, double* out);
   // One ERG tick (Governor.update): writes the new q_v, the terms, rho_att, rho_rep.
   struct TickResult {
     double delta, fraction;
@@ -156,51 +245,72 @@ class Kernel {
   double bare_rollout(const Vec& q, const Vec& dq, const Vec& q_v, int steps, double dt);
 
  private:
+  // What the margins over the horizon read at one step of the rollout.
+  struct StepState {
+    int k, steps;
+    const Vec& q;
+    const Vec& dq;
+    const Vec& tau;
+    const Matrix3X& points;
+    const Vec3& linear;
+    const Vec3& angular;
+  };
+  // What the terminal margins read at the horizon's end.
+  struct TerminalState {
+    const Vec& q_v;
+    const Vec& q;
+    const Vec& dq;
+    double energy;  // V(q_N, dq_N, q_v), eq. (42), J
+  };
+
   void configure(Configuration& config, const Vec& q);
   void need_jacobians(Configuration& config);
   void need_gravity(Configuration& config);
   void repulsion(Configuration& config, Vec& total);
+  void obstacle_repulsion(const Obstacle& o, Configuration& config, Vec& total);
   void link_repulsion(const Obstacle& o, Configuration& config, const double* lam, const double* amplitude,
                       const Matrix3X& directions, Vec& total);
   void unit_joint_direction(const Matrix3X& jacobian, const Vec3& direction, double eta, Vec& out);
+  // A constraint's margin at one step of the horizon; false for the terminal kinds (no margin there).
+  bool step_margin(const Constraint& c, const StepState& s, double& margin);
+  // A terminal kind's margin at the horizon's end; false for the others.
+  bool terminal_margin(const Constraint& c, const TerminalState& s, double& margin);
   double steady_state_margin(const Constraint& c, Configuration& config);
-  double gamma(const Constraint& c, const Matrix3X& points);
+  double gamma(const TerminalClearance& c, const Matrix3X& points);
+  bool tail_modes(const Vec& q_v);
   bool field_points_on(Configuration& config, const Vec& q_r, const Vec& step);
-  void full_step(const Vec& q_v, const Vec& q_r, double delta, const Vec& rho_att, const Vec& rho_rep, Vec& step);
-  double safeguard(const Vec& q, const Vec& dq, const Vec& q_v, const Vec& q_r, const Vec& step, int& predictions);
+  // T_s Delta rho (Governor._full_step); `lands` says whether the attraction part reaches q_r.
+  void full_step(const Vec& q_v, const Vec& q_r, double delta, const Vec& rho_rep, Vec& step, bool& lands);
+  // q_v + fraction step, exactly q_r + (T_s Delta) rho_rep when a full step lands on q_r
+  // (Governor._candidate).
+  void candidate(const Vec& q_v, const Vec& q_r, const Vec& step, double fraction, bool lands, double reach,
+                 const Vec& rho_rep, Vec& out);
+  double safeguard(const Vec& q, const Vec& dq, const Vec& q_v, const Vec& q_r, const Vec& step, bool lands,
+                   double reach, const Vec& rho_rep, int& predictions);
   void grow(Matrix3X& m, int cols);
   void grow(Vec& v, int size);
 
+  KernelParameters parameters_;
   Model model_;
   Data data_, config_data_;
-  int n_, n_points_, ee_frame_;
-  Vec3 ee_offset_;
-  Matrix extra_offsets_;  // e x 3
-  Vec kp_, kd_;
-  double eta_, period_;
+  int n_, n_points_;
   double dt_[2];
   int steps_[2];
-  bool safeguarded_;
-  int max_halvings_;
   Body robot_body_;
 
   std::deque<Obstacle> obstacles_;  // stable references: Python holds them (Kernel.obstacle)
   std::vector<Constraint> constraints_;
   std::vector<int> dsm_index_;
-  // constraint parameters, by constraint index
-  std::vector<Vec> vec_a_, vec_b_;
-  std::vector<double> scalar_a_, scalar_b_, scalar_c_, scalar_d_;
-  std::vector<std::vector<int>> terminal_obstacles_;
-  std::vector<std::vector<Vec>> terminal_bounds_;
 
   // workspaces
   Configuration config_, candidate_;
-  Matrix3X step_points_, directions_, scratch_directions_;
+  Matrix3X step_points_, directions_;
   Vec scratch_, scratch_lam_, scratch_amp_, tau_, qk_, dqk_, ddq_, work_n_, work_n2_, step_, candidate_q_, rep_part_;
-  Vec field_att_, field_rep_, running_, current_margins_, candidate_margins_, terms_scratch_;
+  Vec field_att_, field_rep_, running_, current_margins_, candidate_margins_, terms_scratch_, tail_bounds_;
   Eigen::Matrix<double, 6, Eigen::Dynamic> joint_jacobian_;
   Matrix3X interpolated_;
   Eigen::JacobiSVD<Matrix3X> svd_;
+  TailWorkspace tail_;
   long allocations_ = 0;
 };
 

@@ -15,7 +15,8 @@ import pytest
 
 from ergsim.erg import Governor
 from ergsim.erg import native as native_erg
-from ergsim.erg.constraints import TerminalClearanceConstraint
+from ergsim.erg.constraints import TerminalClearanceConstraint, TerminalJointRangeConstraint, TerminalSpeedConstraint
+from ergsim.erg.constraints.terminal_limits import LinearisedTail
 from ergsim.erg.geometry import point_segment, segment_segment
 from ergsim.obstacles.box import BoxConstraint, segment_box
 from ergsim.obstacles.cylinder import CylinderConstraint
@@ -69,6 +70,11 @@ def _setup(
     static = [obstacles[0], obstacles[3]] if box else [obstacles[0]]
     if terminal:
         constraints.append(TerminalClearanceConstraint(robot, KP, static, kappa=7.5))
+        constraints.append(TerminalJointRangeConstraint(limits.q_min, limits.q_max, KP, kappa=7.5))
+        tail = LinearisedTail(robot, KP, KD)
+        constraints.append(
+            TerminalSpeedConstraint(tail, limits.dq_max, limits.ee_linear_speed_max, limits.ee_angular_speed_max, 70.0)
+        )
     constraints += obstacles if box else obstacles[:3]  # (Python's box margins are slow: half the setups)
     governor = Governor(robot, KP, KD, constraints, rate=rate, update=update, safeguard_dt=0.001, prediction_dt=0.002)
     return Setup(name, governor, native_erg.NativeGovernor(governor), obstacles)
@@ -247,6 +253,19 @@ def test_predictions_and_margins_agree(setups, limits) -> None:
                 close(terms[k], list(expected_terms.values()), "batched terms")
                 assert not stopped[k]
                 close(early[k], delta, "delta of a rollout that may stop at the first margin <= 0")
+
+
+def test_the_linearised_tail_agrees(setups, limits) -> None:
+    """LinearisedTail.speed_bounds and the kernel's: the modes at q_v (numpy's eig and inverse
+    against Eigen's EigenSolver and LU) give the same bounds whatever their order and scaling."""
+    rng = np.random.default_rng(31)
+    for setup in setups[:2]:
+        tail = LinearisedTail(setup.governor.robot, KP, KD)
+        kernel = setup.twin.kernel
+        for _ in range(40):
+            q, dq, q_v, _ = _case(setup, rng, limits)
+            q = q_v + rng.normal(size=7) * rng.choice([0.0, 0.01, 0.2])
+            close(kernel.tail_speed_bounds(q_v, q, dq), tail.speed_bounds(q_v, q, dq), f"{setup.name} tail bounds")
 
 
 def test_a_diverging_prediction_gives_zero_delta(setups) -> None:

@@ -10,6 +10,7 @@ from ergsim.erg.constraints.joint_position import JointPositionConstraint
 from ergsim.erg.constraints.joint_velocity import JointVelocityConstraint
 from ergsim.erg.constraints.terminal_clearance import TerminalClearanceConstraint
 from ergsim.erg.constraints.terminal_energy import TerminalEnergyConstraint
+from ergsim.erg.constraints.terminal_limits import TerminalJointRangeConstraint, TerminalSpeedConstraint
 from ergsim.erg.constraints.torque import TorqueConstraint
 
 __all__ = [
@@ -22,5 +23,7 @@ __all__ = [
     "SegmentObstacleConstraint",
     "TerminalClearanceConstraint",
     "TerminalEnergyConstraint",
+    "TerminalJointRangeConstraint",
+    "TerminalSpeedConstraint",
     "TorqueConstraint",
 ]
