@@ -310,14 +310,21 @@ def build_terminal_limits(world: World) -> list[Constraint]:
     scenario = world.scenario
     erg, limits = scenario.erg, world.limits
     built: list[Constraint] = []
-    if "joint_range" in erg.terminal:
+    if "joint_range" in erg.terminal and erg.joint_position.enabled:  # it extends that term past the horizon
         kappa = erg.terminal_joint_range.kappa
         built.append(TerminalJointRangeConstraint(limits.q_min, limits.q_max, scenario.robot.kp, kappa))
-    if "speed" in erg.terminal:
+    joints, end_effector = erg.joint_velocity.enabled, erg.ee_velocity.enabled
+    if "speed" in erg.terminal and (joints or end_effector):  # it extends those terms past the horizon
         tail = LinearisedTail(world.robot, scenario.robot.kp, scenario.robot.kd)
         built.append(
             TerminalSpeedConstraint(
-                tail, limits.dq_max, limits.ee_linear_speed_max, limits.ee_angular_speed_max, erg.terminal_speed.kappa
+                tail,
+                limits.dq_max,
+                limits.ee_linear_speed_max,
+                limits.ee_angular_speed_max,
+                erg.terminal_speed.kappa,
+                joints=joints,
+                end_effector=end_effector,
             )
         )
     return built

@@ -8,7 +8,8 @@ Each case is drawn from its seed alone (so any case can be re-run from it):
   :mod:`ergsim.obstacles` shapes it), placed across the straight joint-space path
   between them: each on a point of the arm's links at some configuration along that path
   (so the arm must go around or stop), never containing the start (its segment clearance is
-  at least δ + 2 cm); where an obstacle covers the target's arm, the target is steady-state
+  at least δ + 2 cm) nor cutting into the robot's fixed base (:mod:`ergsim.robot.base`); where
+  an obstacle covers the target's arm, the target is steady-state
   inadmissible and the ERG must settle on an approximation;
 - an influence margin ζ uniform in [0.03, 0.4] m for all obstacles (δ = 0.01 m, κ = 100 for
   walls and 150 for the others, the paper's), and an ERG rate of 100 Hz or 1 kHz.
@@ -42,6 +43,7 @@ import numpy as np
 from ergsim.erg.constraints import ObstacleConstraint
 from ergsim.obstacles import KINDS, ObstacleKind, Placement, group
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotData, RobotModel
+from ergsim.robot.base import BASE_TOLERANCE, base_depth
 from ergsim.robot.body import Body
 from ergsim.robot.capsules import panda_link_radii
 from ergsim.sim.status import REFLEX_KINDS
@@ -145,6 +147,8 @@ def generate(seed: int) -> Case:
             entry = kind.sample(rng, f"{kind.name}{k}", _placement(rng, robot, start, target, zeta))
             if float(_constraint(kind, entry, robot.robot.body).clearance(start_points)) < DELTA + 0.02:
                 continue  # it would contain (or touch) the start's capsules: drop it
+            if base_depth(lambda body, kind=kind, entry=entry: _constraint(kind, entry, body)) > BASE_TOLERANCE:
+                continue  # it cuts into the fixed base, which no controller can keep off: drop it
             placed[kind.group].append(entry)
         if not any(placed.values()):
             continue

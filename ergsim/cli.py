@@ -120,6 +120,13 @@ def _report(result, quiet: bool, show_checks: bool) -> None:
         if summary["reflexes"]:
             kinds = sorted({r["kind"] for r in summary["reflexes"]})
             click.echo(f"  reflexes: {len(summary['reflexes'])} ({', '.join(kinds)})")
+            causes: dict[str, list] = {}  # each distinct cause once, with the reflexes it explains
+            for reflex in summary["reflexes"]:
+                causes.setdefault(reflex.get("cause") or "unknown", []).append(reflex)
+            for cause, reflexes in causes.items():
+                first = reflexes[0]
+                more = f" (and {len(reflexes) - 1} more)" if len(reflexes) > 1 else ""
+                click.echo(f"    {first['kind']} at t={first['t']:.3f} s{more}: {cause}")
         if "error" in summary:
             click.echo(f"  error: {summary['error']}")
         click.echo(f"  log: {result.log}")

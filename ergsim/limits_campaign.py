@@ -7,7 +7,7 @@ drawn from its seed alone (so any case can be re-run from it), of one of two sha
 
 ``near_limit``
     a reference with one joint ``j`` at, inside or beyond its range: q_r,j = limit ± an offset
-    uniform in [−0.3, +0.3] rad (negative: inside the range, positive: beyond it), the other
+    uniform in [−0.1, +0.3] rad (negative: inside the range, positive: beyond it), the other
     joints q_0 ± 0.5 rad (clipped 0.25 rad inside their range); the ERG must stop short of the
     limit (at its static margin δ) without the arm passing it.
 ``fast_move``
@@ -16,8 +16,8 @@ drawn from its seed alone (so any case can be re-run from it), of one of two sha
 
 Every case carries a random payload (mass 0–3 kg, its centre up to 3 cm off the flange's axis
 and 0–10 cm along it, radius 5 cm), random PD gains within the range Franka's users run — each
-K_P the paper's times one common factor s ∈ [0.5, 5] (s = 5 is about libfranka's joint
-impedance example), each K_D the paper's times √s and a factor in [0.7, 1.5] (about the
+K_P the paper's times one common factor s, log-uniform in [0.5, 5] (s = 5 is about libfranka's
+joint impedance example), each K_D the paper's times √s and a factor in [0.7, 1.5] (about the
 paper's damping ratios) — and an ERG rate of 100 Hz or 1 kHz, with the paper's limits and ERG
 parameters otherwise.
 
@@ -115,7 +115,7 @@ def generate(seed: int) -> Case:
         start = np.clip(np.array(Q0) + rng.uniform(-0.5, 0.5, 7), low, high)
         target = np.clip(np.array(Q0) + rng.uniform(-0.5, 0.5, 7), low, high)
         j = int(rng.integers(7))
-        offset = float(rng.uniform(-0.3, 0.3))
+        offset = float(rng.uniform(-0.1, 0.3))
         if rng.uniform() < 0.5:
             target[j] = limits.q_min[j] - offset
         else:
@@ -127,7 +127,7 @@ def generate(seed: int) -> Case:
             target = rng.uniform(low, high)
             if 2.5 <= np.linalg.norm(target - start) <= 4.5:
                 break
-    scale = float(rng.uniform(0.5, 5.0))
+    scale = float(np.exp(rng.uniform(np.log(0.5), np.log(5.0))))  # log-uniform in [0.5, 5]
     kp = np.array(PAPER_KP) * scale
     kd = np.array(PAPER_KD) * math.sqrt(scale) * rng.uniform(0.7, 1.5, 7)
     mass = float(rng.uniform(0.0, 3.0))

@@ -17,6 +17,7 @@ from typing import Any
 from ergsim.build import Episode, World, build_world, closed_loop, plant_for
 from ergsim.expectations import evaluate
 from ergsim.observers import HumanMetrics, LogWriter, Measure, ModelErrorMetrics, Progress, SafetyMetrics, SceneSampler
+from ergsim.observers.causes import explain
 from ergsim.observers.safety import REACH_SAMPLE_PERIOD
 from ergsim.observers.scene import SCENE_RATE
 from ergsim.obstacles import KINDS
@@ -147,6 +148,21 @@ def _model_error_summary(observers: _Observers, plant: PyBulletPlant) -> ModelEr
     return observers.model_error.result(plant.interface.lost_total if plant.interface is not None else 0)
 
 
+def _explained_reflexes(scenario: Scenario, plant: PyBulletPlant, safety: SafetyMetrics) -> list[dict[str, Any]]:
+    """Each reflex of the run with its ``cause`` (:func:`ergsim.observers.causes.explain`)."""
+    erg = scenario.erg
+    effects = scenario.plant.effects if scenario.plant is not None else ()
+    dt = erg.prediction.dt if erg.enabled else 0.0
+    horizon = dt * erg.prediction.steps if erg.enabled else 0.0
+    return [
+        {
+            **reflex.as_dict(),
+            "cause": explain(reflex.as_dict(), scenario.safety_method, erg, effects, safety.moves, horizon, dt),
+        }
+        for reflex in plant.monitor.reflexes
+    ]
+
+
 def _summary(
     episode: Episode, plant: PyBulletPlant, loop: ClosedLoop, observers: _Observers, status: str, wall: float, error
 ) -> Summary:
@@ -186,7 +202,7 @@ def _summary(
         final_clearance=safety.final_clearance(plant.q),
         erg_compute_ms=safety.compute_stats(),
         kernel=episode.governor.kernel_name if episode.governor is not None else None,
-        reflexes=[reflex.as_dict() for reflex in plant.monitor.reflexes],
+        reflexes=_explained_reflexes(scenario, plant, safety),
         human=observers.human.result(sim_time) if observers.human is not None else None,
         ik=_ik_summary(episode),
         model_error=_model_error_summary(observers, plant),

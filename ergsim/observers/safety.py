@@ -8,6 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ergsim.erg.governor import GovernorStep
+from ergsim.observers.causes import ReferenceMoves
 from ergsim.observers.measure import Measure
 from ergsim.sim.loop import ControlTick
 from ergsim.summary import FinalError, MaxError, MinError, TickStats, WindowSummary
@@ -171,8 +172,13 @@ class SafetyMetrics:
         self.delta = math.inf  # the latest Δ: q_v is held while it is 0
         self.delta_zero_ticks = 0
         self.max_speed_when_delta_zero = 0.0
+        self.moves = ReferenceMoves()  # when q_v moved, for the reflexes' causes
+        self._q_v: np.ndarray | None = None
 
     def on_erg(self, t: float, step: GovernorStep) -> None:
+        if self._q_v is None or not np.array_equal(step.q_v, self._q_v):
+            self.moves.moved(t)
+            self._q_v = np.array(step.q_v, dtype=float)
         self.delta = step.delta
         self.deltas.append(step.delta)
         self.compute_ms.append(step.compute_ms["total"])

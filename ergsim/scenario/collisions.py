@@ -60,6 +60,24 @@ def _collisions(robot_spec, obstacles_spec, q: np.ndarray) -> Iterator[tuple[str
                 yield spec.name, part, clearance, obstacle.delta
 
 
+def base_collisions(obstacles_spec) -> Iterator[tuple[str, int, str]]:
+    """(obstacles group, index, message) of each static obstacle that cuts into the robot's fixed
+    base (link 0) beyond :data:`ergsim.robot.base.BASE_TOLERANCE`: no controller could keep it off."""
+    from ergsim.obstacles import KINDS
+    from ergsim.robot.base import BASE_TOLERANCE, base_depth
+
+    for kind in KINDS.values():
+        for i, spec in enumerate(getattr(obstacles_spec, kind.group, ())):
+            depth = base_depth(lambda body, kind=kind, spec=spec: kind.build(spec, body))
+            if depth > BASE_TOLERANCE:
+                yield (
+                    kind.group,
+                    i,
+                    f"obstacle {spec.name!r} cuts {1e3 * depth:.1f} mm into the robot's fixed base (link 0), which "
+                    "no controller can move: move the obstacle",
+                )
+
+
 def _model_name(robot_spec) -> str:
     return "the paper's segments" if robot_spec.radii is None else "its capsules"
 

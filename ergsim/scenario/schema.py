@@ -834,7 +834,7 @@ class Document(Spec):
         step outside the joint range is a warning that says whether the ERG holds the range
         there (:meth:`range_promise`). The robot must not start inside a static obstacle or its
         static margin δ (with the scenario's body model); a reference step there is a warning
-        (the ERG stops short)."""
+        (the ERG stops short). No static obstacle may cut into the robot's fixed base (link 0)."""
         if self.ok("safety", "erg") and self.safety.method == "nf_only" and not self.erg.enabled:
             yield ("safety", "method"), "nf_only uses the ERG's navigation field: erg.enabled must be true"
         limits = check.limits
@@ -852,9 +852,12 @@ class Document(Spec):
             return
         if check.failed(("robot",), ("obstacles",)):
             return
+        from ergsim.scenario.collisions import base_collisions, starting_collisions, step_collisions
+
+        for group, i, message in base_collisions(self.obstacles):
+            yield ("obstacles", group, i), message
         if not self.robot.ok("q0", "hand", "payload", "link_radii"):
             return
-        from ergsim.scenario.collisions import starting_collisions, step_collisions
 
         for message in starting_collisions(self.robot, self.obstacles):
             yield ("robot", "q0"), message

@@ -324,6 +324,31 @@ def test_reference_outside_the_joint_range_is_a_warning(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(
+    ("override", "promise"),
+    [
+        ("erg.terminal=[energy,clearance]", "erg.terminal has no joint_range, so the range is held over the horizon"),
+        ("erg.joint_position.enabled=false", "erg.joint_position is disabled, so nothing holds the range"),
+        ("erg.enabled=false", "the ERG is off (erg.enabled: false), so PD+g drives the arm past the limit"),
+        ("safety.method=ssm", "safety.method ssm does not hold the joint range after a step"),
+    ],
+)
+def test_the_warning_says_whether_the_range_is_held(tmp_path: Path, override: str, promise: str) -> None:
+    """"The ERG will stop short" only where it can keep that promise: its joint-range term and the
+    joint-range terminal set hold the range before and after the horizon."""
+    path = scenario_file(
+        tmp_path,
+        """\
+        reference:
+          joint_steps:
+            - {t: 0.5, q: [0.18, 0.24, -0.85, -3.3, 0.14, 1.81, 0.85]}
+        """,
+    )
+    (warning,) = load_scenario(path, [override]).warnings
+    assert warning.message.startswith("outside the joint range at joint 4 (-3.3 rad not in [-3.0718, -0.0698]): ")
+    assert promise in warning.message and "stop short" not in warning.message
+
+
+@pytest.mark.parametrize(
     ("times", "expected"),
     [
         ([0.5, 5.0], ["7: reference.joint_steps[1].t: must be before the end of the run (duration 5 s), got 5"]),

@@ -170,11 +170,17 @@ class TerminalSpeedConstraint(Constraint):
     """The joint and end-effector speeds stay within their limits after the horizon, on the
     closed loop linearised at q_v (module docstring).
 
+    It extends the DSM terms of those speeds past the horizon, so it watches only the speeds
+    whose terms the ERG has: ``joints`` (eq. 36) and ``end_effector`` (eq. 37); a speed not
+    watched has an infinite limit here (the paper's Exp. 3 leaves the end-effector speeds out
+    on purpose).
+
     Args:
         tail: the linearised closed loop (the ERG's model and gains).
         dq_max: joint speed limits, rad/s.
         linear_max, angular_max: end-effector speed limits, m/s and rad/s.
         kappa: κ of its DSM term (as κ^q̇ of the joint speeds, eq. 36).
+        joints, end_effector: which speeds it watches.
     """
 
     kind = "terminal_speed"
@@ -188,12 +194,21 @@ class TerminalSpeedConstraint(Constraint):
         kappa: float,
         name: str = "terminal_speed",
         dsm: bool = True,
+        joints: bool = True,
+        end_effector: bool = True,
     ) -> None:
         super().__init__(name, kappa, dsm)
+        if not (joints or end_effector):
+            raise checks.ParameterError(name, "must watch the joint speeds, the end-effector speeds or both")
         self.tail = tail
-        self.dq_max = checks.positive_vector(f"{name}.dq_max", dq_max, tail.robot.nq)
-        self.linear_max = checks.positive(f"{name}.linear_max", linear_max)
-        self.angular_max = checks.positive(f"{name}.angular_max", angular_max)
+        n = tail.robot.nq
+        dq_max = checks.positive_vector(f"{name}.dq_max", dq_max, n)
+        linear_max = checks.positive(f"{name}.linear_max", linear_max)
+        angular_max = checks.positive(f"{name}.angular_max", angular_max)
+        #: The limits watched (rad/s, m/s, rad/s), infinite for the speeds not watched.
+        self.dq_max = dq_max if joints else np.full(n, np.inf)
+        self.linear_max = linear_max if end_effector else np.inf
+        self.angular_max = angular_max if end_effector else np.inf
         self._limits = np.concatenate([self.dq_max, [self.linear_max, self.angular_max]])
 
     def bounds(self, prediction: Prediction) -> np.ndarray:
