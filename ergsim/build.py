@@ -273,12 +273,38 @@ def build_static_obstacles(scenario: Scenario, body: Body) -> tuple[ObstacleCons
     return tuple(kind.build(spec, body) for kind in KINDS.values() for spec in getattr(obstacles, kind.group, ()))
 
 
+def erg_limits(scenario: Scenario, limits: PandaLimits) -> PandaLimits:
+    """The limits the ERG keeps: Franka's, tightened by each term's ``margin`` (a fraction of the
+    torque and speed limits; rad inside each end of the joint range) for a plant that is not the
+    model (docs/terminal-limits.md). The plant's reflexes keep Franka's own."""
+    erg = scenario.erg
+    if not erg.enabled:
+        return limits
+
+    def kept(name: str) -> float:
+        term = getattr(erg, name)
+        return 1.0 - term.margin if term.enabled and term.margin else 1.0
+
+    inside = erg.joint_position.margin if erg.joint_position.enabled and erg.joint_position.margin else 0.0
+    return dataclasses.replace(
+        limits,
+        tau_max=limits.tau_max * kept("torque"),
+        q_min=limits.q_min + inside,
+        q_max=limits.q_max - inside,
+        dq_max=limits.dq_max * kept("joint_velocity"),
+        ee_linear_speed_max=limits.ee_linear_speed_max * kept("ee_velocity"),
+        ee_angular_speed_max=limits.ee_angular_speed_max * kept("ee_velocity"),
+    )
+
+
 def build_limit_constraints(scenario: Scenario, limits: PandaLimits) -> list[Constraint]:
-    """The ERG's input and state constraints whose ``enabled`` is true (Sec. III-B 1-3, eq. 41)."""
+    """The ERG's input and state constraints whose ``enabled`` is true (Sec. III-B 1-3, eq. 41),
+    on the limits it keeps (:func:`erg_limits`)."""
     erg = scenario.erg
     built: list[Constraint] = []
     if not erg.enabled:
         return built
+    limits = erg_limits(scenario, limits)
     if erg.torque.enabled:
         built.append(TorqueConstraint(limits.tau_max, erg.torque.kappa))
     if erg.joint_position.enabled:
@@ -308,7 +334,7 @@ def build_terminal_limits(world: World) -> list[Constraint]:
     """The terminal sets of the robot's own limits among ``erg.terminal``: Γ_q (``joint_range``)
     and the linearised tail's speed bounds (``speed``), :mod:`ergsim.erg.constraints.terminal_limits`."""
     scenario = world.scenario
-    erg, limits = scenario.erg, world.limits
+    erg, limits = scenario.erg, erg_limits(scenario, world.limits)
     built: list[Constraint] = []
     if "joint_range" in erg.terminal and erg.joint_position.enabled:  # it extends that term past the horizon
         kappa = erg.terminal_joint_range.kappa

@@ -27,6 +27,15 @@ def _fail(message: str, code: int = EXIT_BAD_INPUT) -> None:
     sys.exit(code)
 
 
+def _bad_input(error) -> None:
+    """Print a ScenarioError's problems (a screenful) and exit 2."""
+    from ergsim.scenario.errors import report_lines
+
+    for line in report_lines(error.problems, getattr(error, "warnings", ())):
+        click.echo(line, err=True)
+    sys.exit(EXIT_BAD_INPUT)
+
+
 def _load(paths: Sequence[Path], overrides: Sequence[str] = (), quiet: bool = False) -> list:
     """Load every scenario, print its warnings; on any error print all problems and exit 2."""
     from ergsim.scenario import ScenarioError, load_scenario
@@ -602,6 +611,13 @@ def _bench_sweeps(cases: int, duration: float) -> None:
     help="--kind limits: the plant (ideal: the model; identified: plant.preset panda_identified).",
 )
 @click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="--kind limits: override a key of every scene (repeatable), e.g. erg.joint_velocity.margin=0.1.",
+)
+@click.option(
     "--model",
     type=click.Choice(["both", "capsules", "segments"]),
     default="both",
@@ -633,6 +649,7 @@ def campaign(
     kind: str,
     terminal: str,
     plant: str,
+    overrides: tuple[str, ...],
     model: str,
     jobs: int,
     executor: str,
@@ -684,8 +701,12 @@ def campaign(
     if kind == "limits":
         options = RunOptions(logs="none", version=ergsim.__version__)
         run = SweepRun(executor, jobs, address, resume)
-        _limits_campaign(scenes, seed, terminals, plants, output, case_seed, options, run, quiet, force, resume)
+        _limits_campaign(
+            scenes, seed, terminals, plants, overrides, output, case_seed, options, run, quiet, force, resume
+        )
         return
+    if overrides:
+        _fail("--set is for --kind limits")
     if case_seed is not None:
         try:
             prepare_output(output, "campaign", force)
@@ -725,6 +746,7 @@ def _limits_campaign(
     seed: int,
     terminals: list[str],
     plants: list[str],
+    overrides: tuple[str, ...],
     output: Path,
     case_seed: int | None,
     options,
@@ -737,6 +759,7 @@ def _limits_campaign(
     import ergsim
     from ergsim import limits_campaign as limits
     from ergsim.outputs import OutputError, prepare_output
+    from ergsim.scenario import ScenarioError
     from ergsim.sweep.command import execute, prepare_folder
 
     if case_seed is not None:
@@ -744,11 +767,14 @@ def _limits_campaign(
             prepare_output(output, "campaign", force)
         except OutputError as error:
             _fail(str(error))
-        _limits_case(case_seed, terminals, plants, output)
+        _limits_case(case_seed, terminals, plants, overrides, output)
         return
-    prepare_folder(output, "campaign", resume, force)
     seeds = list(range(seed, seed + scenes))
-    cases = limits.sweep_cases(seeds, terminals, plants)
+    try:  # every scene validated before anything is written
+        cases = limits.sweep_cases(seeds, terminals, plants, overrides)
+    except ScenarioError as error:
+        _bad_input(error)
+    prepare_folder(output, "campaign", resume, force)
     title = f"limits campaign: {scenes} scene(s) x {len(terminals)} terminal set(s) x {len(plants)} plant(s)"
     manifest = {
         "name": "campaign",
@@ -756,6 +782,7 @@ def _limits_campaign(
         "kind": "limits",
         "scenes": scenes,
         "first_seed": seed,
+        "overrides": list(overrides),
         "ergsim": ergsim.__version__,
         "axes": ["shape", "terminal", "plant", "erg_rate", "gain_scale", "payload_mass", "seed"],
         "metrics": [f"max_violation.{limit}" for limit in limits.LIMIT_TOLERANCES] + ["time_to_reach_s"],
@@ -809,14 +836,16 @@ def _limits_campaign_table(
     return "\n".join(lines)
 
 
-def _limits_case(case_seed: int, terminals: list[str], plants: list[str], output: Path) -> None:
+def _limits_case(
+    case_seed: int, terminals: list[str], plants: list[str], overrides: tuple[str, ...], output: Path
+) -> None:
     """Write one limits case's scenario files and run them with logs, so they can be plotted."""
     import yaml as yaml_module
 
     from ergsim import limits_campaign as limits
     from ergsim.outputs import OutputError
     from ergsim.run import run_scenario
-    from ergsim.scenario import load_scenario
+    from ergsim.scenario import ScenarioError, load_scenario
 
     case = limits.generate(case_seed)
     for terminal, plant in ((t, p) for p in plants for t in terminals):
@@ -827,9 +856,11 @@ def _limits_case(case_seed: int, terminals: list[str], plants: list[str], output
         document = case.scenario(limits.TERMINAL_SETS[terminal], plant, name)
         path.write_text("# ergsim campaign case\n" + yaml_module.safe_dump(document, sort_keys=False))
         try:
-            result = run_scenario(load_scenario(path), output)
+            result = run_scenario(load_scenario(path, overrides), output)
         except OutputError as error:
             _fail(str(error))
+        except ScenarioError as error:
+            _bad_input(error)
         _report(result, quiet=False, show_checks=False)
         if result.status == "interrupted" or result.stop_requested:
             click.echo("interrupted: log and summary finalised", err=True)

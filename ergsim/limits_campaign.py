@@ -15,11 +15,12 @@ drawn from its seed alone (so any case can be re-run from it), of one of two sha
     in from the limits) and 2.5 to 4.5 rad apart in joint space.
 
 Every case carries a random payload (mass 0–3 kg, its centre up to 3 cm off the flange's axis
-and 0–10 cm along it, radius 5 cm), random PD gains within the range Franka's users run — each
-K_P the paper's times one common factor s, log-uniform in [0.5, 5] (s = 5 is about libfranka's
-joint impedance example), each K_D the paper's times √s and a factor in [0.7, 1.5] (about the
-paper's damping ratios) — and an ERG rate of 100 Hz or 1 kHz, with the paper's limits and ERG
-parameters otherwise.
+and 0–10 cm along it, radius 5 cm), PD gains within the range Franka's users run — the paper's
+in a third of the scenes (where users start), otherwise each K_P the paper's times one common
+factor s, log-uniform in [0.3, 5] (s = 5 is about libfranka's joint impedance example), and each
+K_D the paper's times √s and a factor in [0.5, 1.5] (about the paper's damping ratios, from
+half to one and a half of them) — and an ERG rate of 100 Hz or 1 kHz, with the paper's limits
+and ERG parameters otherwise.
 
 Each case runs with each terminal set compared (``paper``: ``[energy]``; ``default``: ergsim's
 set, which adds the joint-range and speed terminal sets, :mod:`ergsim.erg.constraints.terminal_limits`),
@@ -56,6 +57,7 @@ DURATION = 5.0  # s per case
 STEP_TIME = 0.1  # s: q_r jumps from the start to the target
 PAPER_KP = (120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0)  # Nm/rad
 PAPER_KD = (8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0)  # Nm s/rad
+PAPER_GAINS_SHARE = 1.0 / 3.0  # of the scenes run with the paper's gains
 Q0 = (0.0, -0.7854, 0.0, -2.3562, 0.0, 1.5708, 0.7854)  # rad
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -127,9 +129,12 @@ def generate(seed: int) -> Case:
             target = rng.uniform(low, high)
             if 2.5 <= np.linalg.norm(target - start) <= 4.5:
                 break
-    scale = float(np.exp(rng.uniform(np.log(0.5), np.log(5.0))))  # log-uniform in [0.5, 5]
-    kp = np.array(PAPER_KP) * scale
-    kd = np.array(PAPER_KD) * math.sqrt(scale) * rng.uniform(0.7, 1.5, 7)
+    if rng.uniform() < PAPER_GAINS_SHARE:
+        kp, kd = np.array(PAPER_KP), np.array(PAPER_KD)
+    else:
+        scale = float(np.exp(rng.uniform(np.log(0.3), np.log(5.0))))  # log-uniform in [0.3, 5]
+        kp = np.array(PAPER_KP) * scale
+        kd = np.array(PAPER_KD) * math.sqrt(scale) * rng.uniform(0.5, 1.5, 7)
     mass = float(rng.uniform(0.0, 3.0))
     com = (float(rng.uniform(-0.03, 0.03)), float(rng.uniform(-0.03, 0.03)), float(rng.uniform(0.0, 0.1)))
     return Case(
@@ -156,9 +161,12 @@ def jobs(seeds: Sequence[int], terminals: Sequence[str], plants: Sequence[str] =
     return [(seed, terminal, plant) for seed in seeds for plant in plants for terminal in terminals]
 
 
-def sweep_cases(seeds: Sequence[int], terminals: Sequence[str], plants: Sequence[str] = ("ideal",)) -> list:
+def sweep_cases(
+    seeds: Sequence[int], terminals: Sequence[str], plants: Sequence[str] = ("ideal",), overrides: Sequence[str] = ()
+) -> list:
     """The campaign as a sweep: one :class:`ergsim.sweep.cases.Case` per run, each scene's
-    scenario validated (the scene's parameters are the row's parameter columns)."""
+    scenario validated (the scene's parameters are the row's parameter columns), with
+    ``overrides`` (``--set``, e.g. the ERG's tightening or a plant effect) applied to every one."""
     from ergsim.scenario import scenario_from_document
     from ergsim.sweep.cases import Case as SweepCase
 
@@ -169,7 +177,7 @@ def sweep_cases(seeds: Sequence[int], terminals: Sequence[str], plants: Sequence
         name = f"limits_{seed}_{terminal}_{plant}"
         document = scene.scenario(TERMINAL_SETS[terminal], plant, name)
         source = f"<limits campaign case {seed}, {terminal}, {plant}>"
-        resolved = scenario_from_document(document, source).resolved
+        resolved = scenario_from_document(document, source, overrides).resolved
         params = {
             "seed": seed,
             "terminal": terminal,

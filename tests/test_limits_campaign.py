@@ -14,14 +14,15 @@ from ergsim.sweep.results import read_rows
 
 def test_scenes_are_reproducible_and_of_both_shapes():
     bounds = PandaLimits()
-    shapes, rates, beyond = set(), set(), 0
+    shapes, rates, beyond, papers = set(), set(), 0, 0
     for seed in range(200):
         case = limits.generate(seed)
         assert case == limits.generate(seed)
         start, target = np.array(case.start), np.array(case.target)
         assert np.all(start >= bounds.q_min + 0.25 - 1e-6) and np.all(start <= bounds.q_max - 0.25 + 1e-6)
         scale = case.kp[0] / limits.PAPER_KP[0]
-        assert 0.5 - 1e-3 <= scale <= 5.0 + 1e-3
+        assert 0.3 - 1e-3 <= scale <= 5.0 + 1e-3
+        papers += case.kp == limits.PAPER_KP and case.kd == limits.PAPER_KD
         np.testing.assert_allclose(np.array(case.kp) / limits.PAPER_KP, scale, rtol=1e-3)
         assert 0.0 <= case.payload_mass <= 3.0
         if case.shape == "near_limit":
@@ -35,6 +36,7 @@ def test_scenes_are_reproducible_and_of_both_shapes():
         rates.add(case.erg_rate)
     assert shapes == set(limits.SHAPES) and rates == {100.0, 1000.0}
     assert beyond > 40  # most references near a limit lie beyond it
+    assert 40 < papers < 100  # a third with the paper's gains
 
 
 def test_every_scene_is_a_valid_scenario_on_both_plants():

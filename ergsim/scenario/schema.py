@@ -233,6 +233,11 @@ class TermSpec(Spec):
     delta: NonNegative = key("rad, static margin δ (joint range only)")
     zeta: Positive = key("rad, influence distance ζ (joint range only)")
     e_term: Positive = key("J, the terminal energy E_term, eq. (41)")
+    margin: NonNegative = key(
+        "the ERG's tightening of the limit, for a plant that is not the model: a fraction of the limit "
+        "(torque, speeds: the ERG keeps (1 - margin) of it), rad for the joint range (kept that much inside)",
+        0.0,
+    )
 
     switch = "enabled"
 
@@ -319,10 +324,10 @@ class ErgSpec(Spec):
     terminal_joint_range: TerminalJointRangeSpec = key("the joint-range terminal set", {})
     terminal_speed: TerminalSpeedSpec = key("the speed terminal set", {})
     terminal_energy: Annotated[TermSpec, Takes("enabled", "e_term", "kappa")] = _term("terminal energy, eq. (41)")
-    torque: Annotated[TermSpec, Takes("enabled", "kappa")] = _term("joint torques, constraint (2)")
-    joint_position: Annotated[TermSpec, Takes("enabled", "kappa", "delta", "zeta")] = _term("joint range (3)")
-    joint_velocity: Annotated[TermSpec, Takes("enabled", "kappa")] = _term("joint speeds (4)")
-    ee_velocity: Annotated[TermSpec, Takes("enabled", "kappa")] = _term("end-effector speeds (5)")
+    torque: Annotated[TermSpec, Takes("enabled", "kappa", "margin")] = _term("joint torques, constraint (2)")
+    joint_position: Annotated[TermSpec, Takes("enabled", "kappa", "delta", "zeta", "margin")] = _term("joint range (3)")
+    joint_velocity: Annotated[TermSpec, Takes("enabled", "kappa", "margin")] = _term("joint speeds (4)")
+    ee_velocity: Annotated[TermSpec, Takes("enabled", "kappa", "margin")] = _term("end-effector speeds (5)")
 
     switch = "enabled"
 
@@ -336,6 +341,19 @@ class ErgSpec(Spec):
         return self.terminal_clearance.kappa
 
     def problems(self, check: Check) -> Iterator[Rule]:
+        for name in ("torque", "joint_velocity", "ee_velocity"):
+            term = getattr(self, name) if self.ok(name) else None
+            if term is not None and term.ok("margin") and term.margin is not None and not term.margin < 1.0:
+                yield (name, "margin"), f"is a fraction of the limit, below 1, got {fmt(term.margin)}"
+        term = self.joint_position if self.ok("joint_position") else None
+        limits = check.limits
+        if term is not None and term.ok("margin") and term.margin and limits is not None and limits.ordered:
+            half = float(np.min(np.asarray(limits.q_max) - np.asarray(limits.q_min))) / 2.0
+            if not term.margin < half:
+                yield (
+                    ("joint_position", "margin"),
+                    f"must leave a joint range (below {fmt(half)} rad), got {fmt(term.margin)}",
+                )
         if self.ok("enabled", *TERM_NAMES) and self.enabled and not any(term.enabled for term in self.terms.values()):
             yield (), f"at least one term ({', '.join(TERM_NAMES)}) must be enabled when the ERG is"
         if self.ok("kernel") and self.enabled and self.kernel == "native":

@@ -61,12 +61,19 @@ def scenario_path(name: str) -> Path:
     return frozen if frozen.exists() else SCENARIO_DIR / f"{name}.yaml"
 
 
+#: The terminal sets the golden runs were recorded with ([energy, clearance], the default until
+#: the joint-range and speed sets joined it): the goldens pin the loop around the ERG, and those
+#: sets have tests of their own (tests/erg/constraints/test_terminal_limits.py, the campaigns).
+GOLDEN_TERMINAL = "erg.terminal=[energy,clearance]"
+
+
 def record_trace(name: str, kernel: str = "python") -> tuple[dict[str, np.ndarray], dict]:
     """Run scenario ``name`` (its frozen copy in tests/golden/inputs/ if there is one, else the
-    one of scenarios/) with the ERG ``kernel`` (the golden runs are the Python kernel's); return
-    its per-ERG-tick arrays and its untimed summary."""
+    one of scenarios/) with the ERG ``kernel`` (the golden runs are the Python kernel's) and the
+    golden terminal sets; return its per-ERG-tick arrays and its untimed summary."""
     recorder = _Recorder()
-    summary = simulate(load_scenario(scenario_path(name), [f"erg.kernel={kernel}"]), observers=(recorder,))
+    scenario = load_scenario(scenario_path(name), [f"erg.kernel={kernel}", GOLDEN_TERMINAL])
+    summary = simulate(scenario, observers=(recorder,))
     trace = {key: np.array(values, dtype=float) for key, values in recorder.rows.items()}
     trace["term_names"] = np.array(list(recorder.terms))
     for term, values in recorder.terms.items():

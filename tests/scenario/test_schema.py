@@ -333,7 +333,7 @@ def test_reference_outside_the_joint_range_is_a_warning(tmp_path: Path) -> None:
     ],
 )
 def test_the_warning_says_whether_the_range_is_held(tmp_path: Path, override: str, promise: str) -> None:
-    """"The ERG will stop short" only where it can keep that promise: its joint-range term and the
+    """ "The ERG will stop short" only where it can keep that promise: its joint-range term and the
     joint-range terminal set hold the range before and after the horizon."""
     path = scenario_file(
         tmp_path,
