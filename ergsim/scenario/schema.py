@@ -235,8 +235,9 @@ class TermSpec(Spec):
     e_term: Positive = key("J, the terminal energy E_term, eq. (41)")
     margin: NonNegative = key(
         "the ERG's tightening of the limit, for a plant that is not the model: a fraction of the limit "
-        "(torque, speeds: the ERG keeps (1 - margin) of it), rad for the joint range (kept that much inside)",
-        0.0,
+        "(torque, speeds: the ERG keeps (1 - margin) of it), rad for the joint range (kept that much inside); "
+        "null or absent: none",
+        None,
     )
 
     switch = "enabled"
