@@ -1069,11 +1069,11 @@ def _campaign_table(rows: list[dict], scenes: int, seed: int, paired: dict[str, 
             continue
         lines += [
             "",
-            f"Same scenes ({model}), [energy, clearance] against [energy]: of {pair['scenes']} scenes both reached "
+            f"Same scenes ({model}), ergsim's default set against [energy]: of {pair['scenes']} scenes both reached "
             f"{pair['both_reached']}, taking a median {pair['median_extra_time_s']:+.2f} s longer "
             f"(90th percentile {pair['p90_extra_time_s']:+.2f} s; median ratio {pair['median_time_ratio']:.2f}); "
-            f"{pair['only_default_reached']} reached only with the clearance set, "
-            f"{pair['only_paper_reached']} only without it.",
+            f"{pair['only_default_reached']} reached only with the default set, "
+            f"{pair['only_paper_reached']} only with the paper's.",
         ]
     return "\n".join(lines)
 

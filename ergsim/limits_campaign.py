@@ -17,10 +17,12 @@ drawn from its seed alone (so any case can be re-run from it), of one of two sha
 Every case carries a random payload (mass 0–3 kg, its centre up to 3 cm off the flange's axis
 and 0–10 cm along it, radius 5 cm), PD gains within the range Franka's users run — the paper's
 in a third of the scenes (where users start), otherwise each K_P the paper's times one common
-factor s, log-uniform in [0.3, 5] (s = 5 is about libfranka's joint impedance example), and each
-K_D the paper's times √s and a factor in [0.5, 1.5] (about the paper's damping ratios, from
-half to one and a half of them) — and an ERG rate of 100 Hz or 1 kHz, with the paper's limits
-and ERG parameters otherwise.
+factor s, log-uniform in [0.3, 2.5], and each K_D the paper's times √s and a factor in
+[0.7, 1.5] (about the paper's damping ratios) — and an ERG rate of 100 Hz or 1 kHz, with the
+paper's limits and ERG parameters otherwise. (Stiffer gains need more damping than the paper's
+ratios give: with s ≈ 4.5 and these ratios the identified plant's torque interface — its 1 ms
+delay and 100 Hz filter — makes PD + g itself unstable, which no reference governor can mend;
+libfranka's joint impedance example, K_P = 600 Nm/rad, pairs it with K_D = 50 Nm s/rad.)
 
 Each case runs with each terminal set compared (``paper``: ``[energy]``; ``default``: ergsim's
 set, which adds the joint-range and speed terminal sets, :mod:`ergsim.erg.constraints.terminal_limits`),
@@ -132,9 +134,9 @@ def generate(seed: int) -> Case:
     if rng.uniform() < PAPER_GAINS_SHARE:
         kp, kd = np.array(PAPER_KP), np.array(PAPER_KD)
     else:
-        scale = float(np.exp(rng.uniform(np.log(0.3), np.log(5.0))))  # log-uniform in [0.3, 5]
+        scale = float(np.exp(rng.uniform(np.log(0.3), np.log(2.5))))  # log-uniform in [0.3, 2.5]
         kp = np.array(PAPER_KP) * scale
-        kd = np.array(PAPER_KD) * math.sqrt(scale) * rng.uniform(0.5, 1.5, 7)
+        kd = np.array(PAPER_KD) * math.sqrt(scale) * rng.uniform(0.7, 1.5, 7)
     mass = float(rng.uniform(0.0, 3.0))
     com = (float(rng.uniform(-0.03, 0.03)), float(rng.uniform(-0.03, 0.03)), float(rng.uniform(0.0, 0.1)))
     return Case(

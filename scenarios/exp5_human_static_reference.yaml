@@ -48,7 +48,9 @@ expect:
     # moment, and the robot moves 0.27-0.36 m out of the way, but nothing is violated.
     - {from: 20.4, to: 21.5, at: 21.0, label: strike (gets away), min_reference_clearance: {max: 0.0}, min_dsm: {max: 0.0}, violation_time_s: 0.0, min_clearance: {operator_lower_arm: {min: 0.0, max: 0.05}}, max_ee_displacement: {min: 0.2}}
     - {from: 27.4, to: 28.5, at: 28.0, label: strike (gets away), min_reference_clearance: {max: 0.0}, min_dsm: {max: 0.0}, violation_time_s: 0.0, min_clearance: {operator_lower_arm: {min: 0.0, max: 0.05}}, max_ee_displacement: {min: 0.2}}
-  final_error: {qr_q: 0.03}                      # rad: back at q0 at the end (measured 0.020)
+  # rad: back at q0 at the end (measured 0.047: the speed terminal set slows the return after the
+  # last strike at 27.5 s; 0.020 without it)
+  final_error: {qr_q: 0.06}
   human:
     max_marker_speed: {min: 1.5, max: 2.0}       # m/s: the strikes, under ISO 13855's 2.0 m/s
     violation_time_s: 0.0                        # s: the segments get away every time
@@ -56,12 +58,14 @@ expect:
     operator_head: 0.1                           # m (measured 0.22)
     operator_upper_arm: 0.1                      # m (measured 0.24)
   max_violation:
+    # No limit is passed: with the paper's terminal sets alone the escapes from the strikes ran
+    # into a joint's range by 2.3 mrad and past the end effector's angular speed limit by
+    # 0.046 rad/s, beyond the 200 ms horizon; the joint-range and speed terminal sets hold them
+    # (docs/terminal-limits.md).
     torque: 0.0
-    # The escapes from the strikes run into a joint's range by 2.3 mrad and past the end
-    # effector's angular speed limit by 0.046 rad/s: q_v swung away faster than the 200 ms
-    # horizon and the 12 J terminal energy keep the PD's transient within (a Franka reflex).
-    joint_position: 0.005                        # rad
+    joint_position: 0.0
     joint_velocity: 0.0
     ee_linear_velocity: 0.0
-    ee_angular_velocity: 0.06                    # rad/s
+    ee_angular_velocity: 0.0
+  reflexes: none
   status: completed

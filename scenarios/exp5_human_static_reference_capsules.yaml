@@ -31,7 +31,7 @@ expect:
     # (docs/experiments.md, "event by event").
     - {from: 20.4, to: 21.5, at: 21.0, label: strike (hit), violation_time_s: {min: 0.3}, hold_delay_s: 0.04, longest_hold_s: {min: 0.5}, max_ee_speed_violated: 0.8, standstill_s: {max: 0.05}}
     - {from: 27.4, to: 28.5, at: 28.0, label: strike (hit), violation_time_s: {min: 0.3}, hold_delay_s: 0.04, longest_hold_s: {min: 0.5}, max_ee_speed_violated: 0.8, standstill_s: {max: 0.05}}
-  final_error: {qr_q: 0.15}                      # rad: on its way back to q0 after the 28 s strike (0.077)
+  final_error: {qr_q: 0.15}                      # rad: on its way back to q0 after the 28 s strike (0.067)
   human:
     max_marker_speed: {min: 1.5, max: 2.0}       # m/s
     violation_time_s: {min: 1.0, max: 2.0}       # s: the two strikes (measured 1.42)
@@ -42,12 +42,14 @@ expect:
     operator_head: 0.1
     operator_upper_arm: 0.1
   max_violation:
+    # No limit is passed: with the paper's terminal sets alone, after the retreats from the
+    # strikes the held q_v's PD transient passed the angular speed limit beyond the 200 ms
+    # horizon (0.15 rad/s over 2.5) and the joint range by 0.6 mrad; the speed and joint-range
+    # terminal sets hold them (docs/terminal-limits.md).
     torque: 0.0
-    joint_position: 0.005                        # rad (measured 0.0006)
+    joint_position: 0.0
     joint_velocity: 0.0
     ee_linear_velocity: 0.0
-    # After the retreats from the strikes the held q_v's PD transient passes the angular speed
-    # limit beyond the 200 ms horizon: E_term = 12 J bounds the energy, not the speed
-    # (measured 0.15 rad/s over 2.5). A Franka reflex on the real robot.
-    ee_angular_velocity: 0.2                     # rad/s
+    ee_angular_velocity: 0.0
+  reflexes: none
   status: completed

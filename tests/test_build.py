@@ -15,7 +15,16 @@ def test_exp3_world_has_the_papers_parameters():
     episode = world.start()
     governor = episode.governor
     names = [c.name for c in governor.constraints]
-    assert names == ["torque", "joint_position", "joint_velocity", "terminal_energy", "terminal_clearance", "wall"]
+    assert names == [
+        "torque",
+        "joint_position",
+        "joint_velocity",
+        "terminal_energy",
+        "terminal_clearance",
+        "terminal_joint_range",
+        "terminal_speed",
+        "wall",
+    ]
     assert not any(isinstance(c, EEVelocityConstraint) for c in governor.constraints)  # ee_velocity disabled
     (wall,) = episode.obstacles
     assert world.static_obstacles == (wall,) and episode.true_obstacles == (wall,)

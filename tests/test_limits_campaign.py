@@ -21,7 +21,7 @@ def test_scenes_are_reproducible_and_of_both_shapes():
         start, target = np.array(case.start), np.array(case.target)
         assert np.all(start >= bounds.q_min + 0.25 - 1e-6) and np.all(start <= bounds.q_max - 0.25 + 1e-6)
         scale = case.kp[0] / limits.PAPER_KP[0]
-        assert 0.3 - 1e-3 <= scale <= 5.0 + 1e-3
+        assert 0.3 - 1e-3 <= scale <= 2.5 + 1e-3
         papers += case.kp == limits.PAPER_KP and case.kd == limits.PAPER_KD
         np.testing.assert_allclose(np.array(case.kp) / limits.PAPER_KP, scale, rtol=1e-3)
         assert 0.0 <= case.payload_mass <= 3.0
@@ -72,17 +72,19 @@ def test_the_verdict_judges_the_default_set_alone():
 
 
 def test_the_command_runs_scenes_and_writes_the_table(tmp_path):
-    """Two scenes with both terminal sets on the ideal plant: rows, a table and the verdict."""
+    """Two scenes (a reference beyond a limit, a fast move; ERG at 100 Hz) with both terminal sets
+    on the ideal plant: rows, a table and the verdict."""
     out = tmp_path / "limits"
-    result = CliRunner().invoke(main, ["campaign", "--kind", "limits", "-n", "2", "--seed", "3", "-o", str(out), "-q"])
+    result = CliRunner().invoke(main, ["campaign", "--kind", "limits", "-n", "2", "--seed", "1", "-o", str(out), "-q"])
     assert result.exit_code in (0, 1), result.output
     rows = read_rows(out)
     assert sorted((r["seed"], r["terminal"]) for r in rows) == [
-        (3, "default"),
-        (3, "paper"),
-        (4, "default"),
-        (4, "paper"),
+        (1, "default"),
+        (1, "paper"),
+        (2, "default"),
+        (2, "paper"),
     ]
+    assert {r["shape"] for r in rows} == {"near_limit", "fast_move"}
     assert all(r["status"] == "completed" and "limits_exceeded" in r for r in rows)
     text = (out / "table.md").read_text()
     assert "Limits campaign: 2 scenes from seed 1." in text and "| ideal | energy+clearance+joint_range+speed |" in text

@@ -10,6 +10,16 @@ safeguard decisions (tick 1733), with the code of before that day giving exactly
 numbers; the traces were recorded again then. A dependency update that fails this test is
 checked the same way (the old commit in the new environment) before the traces are recorded
 again with ``python -m tests.golden.record``.
+
+Recorded again on 2026-12-22 for one change of the method: a full step of the safeguarded update
+whose attraction reaches q_r now lands on q_r exactly (q_r + T_s Δ ρ^rep, where it was
+q_v + (q_r − q_v) + T_s Δ ρ^rep, which rounding leaves an ulp off). The safeguard's field test
+ρ(q_v⁺)·step ≥ 0 at such a candidate was decided by that rounding: at Exp. 6's ERG tick 1064 it
+was −1.3e-22, rejecting the full step, and is now exactly 0, accepting it; from tick 621 on the
+candidates' last bits differ (q_v by ≤ 2e-12 rad) and after tick 1064 the run differs by up to
+2 mrad (the summary's figures by ≤ 5e-8). Exp. 1's trace is unchanged (its summary gained the
+metric ``static_violation_time_s``, added since). The golden runs keep the terminal sets they
+were recorded with (``traces.GOLDEN_TERMINAL``).
 """
 
 from __future__ import annotations
