@@ -24,13 +24,15 @@ lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-# Lint, the whole suite, the paper's experiments replayed against their claims, and 20 random
-# static-obstacle scenes that must not be violated with the default terminal set (always run
-# afresh, --force: the rows of an interrupted `make test` are dropped, not resumed with older code).
+# Lint, the whole suite, the paper's experiments replayed against their claims, 20 random
+# static-obstacle scenes that must not be violated with the default terminal set, and 20 random
+# limits scenes in which no Franka limit may be exceeded (always run afresh, --force: the rows of
+# an interrupted `make test` are dropped, not resumed with older code).
 test: lint
 	$(BIN)/python -m pytest
 	$(BIN)/ergsim replay scenarios -j 2
 	$(BIN)/ergsim campaign -n 20 -j 2 --terminal default --quiet --force -o outputs/campaign-test
+	$(BIN)/ergsim campaign --kind limits -n 20 -j 2 --terminal default --quiet --force -o outputs/limits-test
 
 # The fuzzer of tests/test_fuzz.py (make test runs it with a fixed seed and few examples) with
 # 400 examples per input kind, a fresh seed each time and every input that validates run
@@ -78,10 +80,14 @@ docs-performance: setup
 	  'Tables: (1) Exp. 6, the heaviest scenario, first 10 s at 100 Hz with the safeguarded update, both ERG kernels, their ratio and the floor (100 steps of bare Pinocchio calls); (2) Exp. 1 and 6 at 1 kHz with the literal update, both kernels; (3) every scenario whose ERG is enabled, first 5 s, the default kernel; (4) sweep throughput, 16 cases of 4 s with each executor and worker count, and Ray'"'"'s overhead per case. The real-time factors are of the loop without a log.'; \
 	  for page in 1-exp6 2-literal-1khz 3-every-scenario 4-sweep; do cat $(BENCH)/$$page.md; echo; done; } > $(PERFORMANCE)
 
-# 500 random scenes, the paper's terminal set against ergsim's (about 1.5 h on 2 cores); its table
-# is the record in docs/terminal-sets.md.
+# 500 random static scenes and 500 random limits scenes, the paper's terminal set against
+# ergsim's, and 200 limits scenes on the identified plant with its tightening
+# (configs/tightening_identified.yaml); their tables are the records in docs/terminal-sets.md.
 campaign: setup
 	$(BIN)/ergsim campaign -n 500 -j 2 --terminal both --quiet -o outputs/campaign500
+	$(BIN)/ergsim campaign --kind limits -n 500 -j 2 --terminal both --quiet -o outputs/limits500
+	$(BIN)/ergsim campaign --kind limits -n 200 -j 2 --plant identified --terminal default \
+	  --include configs/tightening_identified.yaml --quiet -o outputs/limits-identified200
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -794,6 +794,14 @@ def _bench_sweeps(cases: int, duration: float, markdown: _BenchMarkdown) -> None
     help="--kind limits: the plant (ideal: the model; identified: plant.preset panda_identified).",
 )
 @click.option(
+    "--include",
+    "includes",
+    multiple=True,
+    type=click.Path(path_type=Path, dir_okay=False, exists=True),
+    help="--kind limits: merge this configuration file into every scene (repeatable), e.g. "
+    "configs/tightening_identified.yaml.",
+)
+@click.option(
     "--set",
     "overrides",
     multiple=True,
@@ -832,6 +840,7 @@ def campaign(
     kind: str,
     terminal: str,
     plant: str,
+    includes: tuple[Path, ...],
     overrides: tuple[str, ...],
     model: str,
     jobs: int,
@@ -884,12 +893,13 @@ def campaign(
     if kind == "limits":
         options = RunOptions(logs="none", version=ergsim.__version__)
         run = SweepRun(executor, jobs, address, resume)
+        configs = tuple(str(path.resolve()) for path in includes)
         _limits_campaign(
-            scenes, seed, terminals, plants, overrides, output, case_seed, options, run, quiet, force, resume
+            scenes, seed, terminals, plants, configs, overrides, output, case_seed, options, run, quiet, force, resume
         )
         return
-    if overrides:
-        _fail("--set is for --kind limits")
+    if overrides or includes:
+        _fail("--set and --include are for --kind limits")
     if case_seed is not None:
         try:
             prepare_output(output, "campaign", force)
@@ -929,6 +939,7 @@ def _limits_campaign(
     seed: int,
     terminals: list[str],
     plants: list[str],
+    includes: tuple[str, ...],
     overrides: tuple[str, ...],
     output: Path,
     case_seed: int | None,
@@ -950,11 +961,11 @@ def _limits_campaign(
             prepare_output(output, "campaign", force)
         except OutputError as error:
             _fail(str(error))
-        _limits_case(case_seed, terminals, plants, overrides, output)
+        _limits_case(case_seed, terminals, plants, includes, overrides, output)
         return
     seeds = list(range(seed, seed + scenes))
     try:  # every scene validated before anything is written
-        cases = limits.sweep_cases(seeds, terminals, plants, overrides)
+        cases = limits.sweep_cases(seeds, terminals, plants, overrides, includes)
     except ScenarioError as error:
         _bad_input(error)
     prepare_folder(output, "campaign", resume, force)
@@ -965,6 +976,7 @@ def _limits_campaign(
         "kind": "limits",
         "scenes": scenes,
         "first_seed": seed,
+        "includes": list(includes),
         "overrides": list(overrides),
         "ergsim": ergsim.__version__,
         "axes": ["shape", "terminal", "plant", "erg_rate", "gain_scale", "payload_mass", "seed"],
@@ -1020,7 +1032,12 @@ def _limits_campaign_table(
 
 
 def _limits_case(
-    case_seed: int, terminals: list[str], plants: list[str], overrides: tuple[str, ...], output: Path
+    case_seed: int,
+    terminals: list[str],
+    plants: list[str],
+    includes: tuple[str, ...],
+    overrides: tuple[str, ...],
+    output: Path,
 ) -> None:
     """Write one limits case's scenario files and run them with logs, so they can be plotted."""
     import yaml as yaml_module
@@ -1036,7 +1053,7 @@ def _limits_case(
         path = output / f"{name}.yaml"
         if path.exists() and not _read_head(path).startswith("# ergsim campaign case"):
             _fail(f"{path}: exists and was not written by ergsim campaign; choose another -o")
-        document = case.scenario(limits.TERMINAL_SETS[terminal], plant, name)
+        document = case.scenario(limits.TERMINAL_SETS[terminal], plant, name, includes)
         path.write_text("# ergsim campaign case\n" + yaml_module.safe_dump(document, sort_keys=False))
         try:
             result = run_scenario(load_scenario(path, overrides), output)

@@ -82,14 +82,17 @@ class Case:
     joint: int = 0
     offset: float = 0.0
 
-    def scenario(self, terminal: Sequence[str], plant: str = "ideal", name: str | None = None) -> dict:
+    def scenario(
+        self, terminal: Sequence[str], plant: str = "ideal", name: str | None = None, includes: Sequence[str] = ()
+    ) -> dict:
         """The scenario document of this case with the terminal sets ``terminal`` on the plant
-        named ``plant`` (a key of :data:`PLANTS`)."""
+        named ``plant`` (a key of :data:`PLANTS`); ``includes`` (absolute paths) are merged after
+        the paper's configuration (e.g. the ERG's tightening for the identified plant)."""
         document = {
             "name": name or f"limits_{self.seed}",
             "description": f"Limits campaign case {self.seed} ({self.shape}): ergsim campaign --kind limits "
             f"--case {self.seed}",
-            "include": str(CONFIGS / "erg_paper.yaml"),
+            "include": [str(CONFIGS / "erg_paper.yaml"), *includes] if includes else str(CONFIGS / "erg_paper.yaml"),
             "duration": DURATION,
             "seed": self.seed,
             "rates": {"control": 1000.0, "erg": self.erg_rate},
@@ -164,11 +167,16 @@ def jobs(seeds: Sequence[int], terminals: Sequence[str], plants: Sequence[str] =
 
 
 def sweep_cases(
-    seeds: Sequence[int], terminals: Sequence[str], plants: Sequence[str] = ("ideal",), overrides: Sequence[str] = ()
+    seeds: Sequence[int],
+    terminals: Sequence[str],
+    plants: Sequence[str] = ("ideal",),
+    overrides: Sequence[str] = (),
+    includes: Sequence[str] = (),
 ) -> list:
     """The campaign as a sweep: one :class:`ergsim.sweep.cases.Case` per run, each scene's
     scenario validated (the scene's parameters are the row's parameter columns), with
-    ``overrides`` (``--set``, e.g. the ERG's tightening or a plant effect) applied to every one."""
+    ``includes`` (configuration files, absolute paths) merged into every one and ``overrides``
+    (``--set``, e.g. the ERG's tightening or a plant effect) applied to every one."""
     from ergsim.scenario import scenario_from_document
     from ergsim.sweep.cases import Case as SweepCase
 
@@ -177,7 +185,7 @@ def sweep_cases(
     for index, (seed, terminal, plant) in enumerate(jobs(seeds, terminals, plants)):
         scene = scenes.setdefault(seed, generate(seed))
         name = f"limits_{seed}_{terminal}_{plant}"
-        document = scene.scenario(TERMINAL_SETS[terminal], plant, name)
+        document = scene.scenario(TERMINAL_SETS[terminal], plant, name, includes)
         source = f"<limits campaign case {seed}, {terminal}, {plant}>"
         resolved = scenario_from_document(document, source, overrides).resolved
         params = {

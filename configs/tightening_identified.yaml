@@ -1,0 +1,10 @@
+# The ERG's tightening for plant.preset: panda_identified (docs/terminal-limits.md, "The identified
+# plant"): the ERG keeps this share of each limit less than Franka's, so that the friction, the
+# inertial errors, libfranka's torque filter, rate limiter and delay, and the sensing the preset
+# models do not carry the real robot over. Include it beside configs/erg_paper.yaml:
+#   include: [../configs/erg_paper.yaml, ../configs/tightening_identified.yaml]
+# Calibrated with `ergsim campaign --kind limits --plant identified` (the calibration and its
+# price in time to reach: docs/terminal-limits.md).
+erg:
+  joint_velocity: {margin: 0.2}    # the ERG keeps 80 % of each joint speed limit
+  ee_velocity: {margin: 0.2}       # and 80 % of the end-effector speed limits
