@@ -513,12 +513,24 @@ def _print_replay_table(results: list[dict]) -> int:
     "a run of the scenario (default Exp. 6; --duration: simulated s, default 3).",
 )
 @click.option(
+    "--whole",
+    is_flag=True,
+    help="Instead: whole runs as `ergsim run` makes them (log written, each in a fresh process), wall time "
+    "per part (start-up, ERG, physics, plant wrapper, controller, environment, recorder, log, loop, finalise) "
+    "and the floor of the same run (its ERG ticks + its PyBullet calls), medians of --repeats runs "
+    "(default Exp. 1 and Exp. 6 with both body models; --duration: simulated s, default the scenario's).",
+)
+@click.option("--repeats", type=click.IntRange(min=1), default=3, show_default=True, help="--whole: runs per scenario.")
+@click.option(
     "--markdown",
     "markdown_file",
     type=click.Path(path_type=Path, dir_okay=False),
     help="Also write the tables as Markdown to this file (replaced), headed by the command, the machine "
     "(CPU, cores, load average) and the git commit.",
 )
+@click.option("--whole-run-child", "child_report", type=click.Path(path_type=Path), hidden=True)
+@click.option("--spawned-at", type=float, hidden=True)
+@click.option("--output", "child_output", type=click.Path(path_type=Path), hidden=True)
 def bench(
     scenarios: tuple[Path, ...],
     duration: float | None,
@@ -526,7 +538,12 @@ def bench(
     kernel: str,
     sweep_cases: int | None,
     log_costs: bool,
+    whole: bool,
+    repeats: int,
     markdown_file: Path | None,
+    child_report: Path | None,
+    spawned_at: float | None,
+    child_output: Path | None,
 ):
     """ERG tick time per scenario (mean, std, p50, p99, max in ms), like the paper's Fig. 14.
 
@@ -544,8 +561,24 @@ def bench(
       ergsim bench --sweep 8
       ergsim bench --kernel both --markdown outputs/bench.md
       ergsim bench --log
+      ergsim bench --whole scenarios/exp6_human_follow_reference.yaml --duration 10
     """
+    if child_report is not None:  # one timed run of --whole, in its own process
+        import json
+        import time
+
+        started = time.time()  # the interpreter and this module's imports are done
+        (scenario,) = _load(scenarios, overrides, quiet=True)
+        loaded = time.time()
+        from ergsim.bench import whole_run_child
+
+        marks = {"spawned": spawned_at, "command": started, "loaded": loaded}
+        whole_run_child(scenario, marks, str(child_output), lambda data: child_report.write_text(json.dumps(data)))
+        return None
     markdown = _BenchMarkdown(markdown_file)
+    if whole:
+        _bench_whole(scenarios, overrides, duration, repeats, markdown)
+        return markdown.write()
     if sweep_cases is not None:
         _bench_sweeps(sweep_cases, duration or 1.0, markdown)
         return markdown.write()
@@ -670,6 +703,87 @@ def _measured_on(load_at_start: str, load_at_end: str) -> list[str]:
         f"load average (1, 5, 15 min) {load_at_start} at the start, {load_at_end} at the end; commit {commit}; "
         f"ergsim {__version__}, Python {platform.python_version()}.",
     ]
+
+
+#: ``ergsim bench --whole``'s scenarios by default: Exp. 1 and Exp. 6 with both body models.
+WHOLE_RUN_SCENARIOS = (
+    "scenarios/exp1_obstacle_free.yaml",
+    "scenarios/exp6_human_follow_reference.yaml",
+    "scenarios/exp6_human_follow_reference_capsules.yaml",
+)
+#: The targets of issue 23 for whole runs with the log written: wall time over the floor of the
+#: same run, and real-time factors (the scenario's name prefix: the least real-time factor).
+WHOLE_RUN_TARGET_RATIO = 1.3
+WHOLE_RUN_TARGET_RTF = {"exp1": 15.0, "exp6": 8.0}
+
+
+def _bench_whole(
+    scenarios: tuple[Path, ...], overrides: tuple[str, ...], duration: float | None, repeats: int, markdown
+) -> None:
+    from ergsim.bench import WHOLE_RUN_PARTS, bench_whole_run
+
+    paths = list(scenarios) or [Path(p) for p in WHOLE_RUN_SCENARIOS]
+    extra = (*overrides, f"duration={duration:g}") if duration is not None else overrides
+    _load(paths, extra, quiet=True)  # bad input stops here, before any run
+    load = _load_average()
+    click.echo(_measured_on(load, load)[-1])
+    click.echo(f"whole runs as `ergsim run` makes them (log written), medians of {repeats} runs each, s")
+    summary_rows = []
+    for path in paths:
+        run = bench_whole_run(path, extra, repeats)
+        ticks = max(run.control_ticks, 1)
+        click.echo(
+            f"{run.scenario} ({run.sim_time:g} s simulated, {run.control_ticks} control ticks, "
+            f"{run.erg_ticks} ERG ticks, kernel {run.kernel}):"
+        )
+        click.echo(f"  {'part':<16}{'s':>8}{'µs/tick':>10}{'share':>8}")
+        markdown.table(f"{run.scenario}: part", "s", "µs per control tick", "share of the wall time")
+        for part in WHOLE_RUN_PARTS:
+            seconds = run.parts[part]
+            share = f"{100 * seconds / run.wall:.0f} %"
+            click.echo(f"  {part:<16}{seconds:8.3f}{1e6 * seconds / ticks:10.1f}{share:>8}")
+            markdown.row(part, f"{seconds:.3f}", f"{1e6 * seconds / ticks:.1f}", share)
+        click.echo(
+            f"  wall {run.wall:.2f} s (loop {run.loop_wall:.2f} s), floor {run.floor:.3f} s (ERG + physics): "
+            f"run / floor {run.ratio:.2f} (loop / floor {run.loop_ratio:.2f}); "
+            f"{run.sim_time / run.wall:.2f}x real time ({run.sim_time / run.loop_wall:.2f}x for the loop)"
+        )
+        click.echo("  start-up: " + ", ".join(f"{stage} {seconds:.3f} s" for stage, seconds in run.startup.items()))
+        markdown.row("**wall (start to exit)**", f"{run.wall:.3f}", f"{1e6 * run.wall / ticks:.1f}", "100 %")
+        for stage, seconds in run.startup.items():
+            markdown.row(f"start-up: {stage}", f"{seconds:.3f}", "", "")
+        markdown.row("**floor (ERG + physics)**", f"{run.floor:.3f}", f"{1e6 * run.floor / ticks:.1f}", "")
+        summary_rows.append(run)
+    markdown.table(
+        "scenario",
+        "simulated (s)",
+        "wall (s)",
+        "floor (s)",
+        "run / floor",
+        f"target ≤ {WHOLE_RUN_TARGET_RATIO}",
+        "real-time factor",
+        "target",
+    )
+    for run in summary_rows:
+        target_rtf = next((v for k, v in WHOLE_RUN_TARGET_RTF.items() if run.scenario.startswith(k)), None)
+        rtf = run.sim_time / run.wall
+        missed = run.ratio / WHOLE_RUN_TARGET_RATIO
+        markdown.row(
+            run.scenario,
+            f"{run.sim_time:g}",
+            f"{run.wall:.2f}",
+            f"{run.floor:.3f}",
+            f"{run.ratio:.2f}",
+            "met" if missed <= 1 else f"missed, {missed:.1f}x over",
+            f"{rtf:.2f}",
+            ""
+            if target_rtf is None
+            else (
+                f"≥ {target_rtf:g}: met"
+                if rtf >= target_rtf
+                else f"≥ {target_rtf:g}: missed, {target_rtf / rtf:.1f}x short"
+            ),
+        )
 
 
 def _bench_log(scenarios: tuple[Path, ...], overrides: tuple[str, ...], duration: float, markdown) -> None:

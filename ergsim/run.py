@@ -71,6 +71,7 @@ def run_scenario(
     world: World | None = None,
     time_limit_s: float | None = None,
     live: LiveView | None = None,
+    instrument=None,
 ) -> RunResult:
     """Simulate ``scenario`` and write its log and summary under ``output_root/<name>/``.
 
@@ -78,7 +79,8 @@ def run_scenario(
     can run any number of times); by default it is built here. ``time_limit_s``: a run past
     this wall time ends as ``timed_out`` (:func:`~ergsim.simulation.run_episode`). ``live``: serve
     the run's channels on Foxglove's WebSocket server while it runs, paced (:mod:`ergsim.log.live`);
-    the server stops after the log is finalised.
+    the server stops after the log is finalised. ``instrument``: see
+    :func:`~ergsim.simulation.run_episode` (``ergsim bench``'s whole-run mode times the parts with it).
 
     Raises :class:`~ergsim.outputs.OutputError` if the folder holds foreign files, and the
     world's errors (bad input), before anything is written. Once the log is open, whatever
@@ -126,6 +128,7 @@ def run_scenario(
                     stop=stop,
                     observers=pacer,
                     time_limit_s=time_limit_s,
+                    instrument=instrument,
                 )
                 summary.log = log_path.name
                 data = jsonable(summary.to_json())

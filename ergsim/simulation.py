@@ -225,6 +225,7 @@ def run_episode(
     observers: Sequence[Observer] = (),
     duration: float | None = None,
     time_limit_s: float | None = None,
+    instrument: Callable[[ClosedLoop, tuple[Observer, ...]], tuple[Observer, ...]] | None = None,
 ) -> Summary | BareSummary:
     """Run ``episode`` on ``plant`` for the scenario's duration (or ``duration`` s, if
     shorter) and return its summary.
@@ -234,6 +235,8 @@ def run_episode(
     raises for a failure building the loop, inside it or in its metrics: it becomes status
     ``failed`` with the error in the summary (a KeyboardInterrupt in the loop, ``interrupted``).
     A run still going after ``time_limit_s`` of wall time ends at that tick as ``timed_out``.
+    ``instrument`` (``ergsim bench``'s whole-run mode) gets the built loop and its observers just
+    before the loop runs and returns the observers to run (it may wrap the loop's parts to time them).
     """
     scenario = episode.world.scenario
     events = log if log is not None else NullLog()
@@ -245,8 +248,9 @@ def run_episode(
     try:
         built = _observers(episode, plant, mesh, log, progress, observers)
         loop = closed_loop(episode, plant)
+        running = built.all if instrument is None else instrument(loop, built.all)
         length = scenario.duration if duration is None else min(duration, scenario.duration)
-        status = loop.run(length, built.all, stop=limit if time_limit_s is not None else stop)
+        status = loop.run(length, running, stop=limit if time_limit_s is not None else stop)
         if status == INTERRUPTED and limit.reached:
             status = TIMED_OUT
             events.event(plant.t, "timed_out", f"run cut at its time limit of {time_limit_s:g} s (wall time)", "error")

@@ -283,3 +283,26 @@ def test_plot_of_an_empty_or_corrupt_log_exits_2(tmp_path):
 def test_plot_events_is_for_run_logs(tmp_path):
     result = CliRunner().invoke(main, ["plot", str(tmp_path / "rows.parquet"), "--events"])
     assert result.exit_code == 2 and "--events is for run logs (.mcap), not a sweep's rows" in result.output
+
+
+def test_bench_whole_runs_time_every_part_and_the_floor(tmp_path):
+    """--whole: each run in its own process as `ergsim run` makes it (log written); the parts add
+    up to the wall time, the floor is the ERG's ticks and PyBullet's calls of the same run."""
+    page = tmp_path / "whole.md"
+    result = invoke(
+        "bench", "--whole", short_scenario(tmp_path), "--duration", "0.3", "--repeats", "1", "--markdown", page
+    )
+    assert result.exit_code == 0, result.output
+    rows = {line.split()[0]: line.split()[1:] for line in result.output.splitlines() if line.startswith("  ")}
+    parts = ("start-up", "erg", "physics", "controller", "environment", "recorder", "log", "loop", "finalise")
+    assert all(part in rows for part in parts), result.output
+    seconds = {part: float(rows[part][0]) for part in parts}
+    assert seconds["erg"] > 0 and seconds["physics"] > 0 and seconds["recorder"] > 0 and seconds["log"] > 0
+    assert "300 control ticks, 30 ERG ticks" in result.output
+    wall = float(result.output.split("  wall ")[1].split()[0])
+    floor = float(result.output.split("floor ")[1].split()[0])
+    assert floor == pytest.approx(seconds["erg"] + seconds["physics"], abs=2e-3)
+    assert sum(seconds.values()) + float(rows["plant"][1]) == pytest.approx(wall, abs=0.02)
+    text = page.read_text()
+    assert "| short: part | s | µs per control tick | share of the wall time |" in text
+    assert "| **floor (ERG + physics)** |" in text and "run / floor" in text
