@@ -112,6 +112,7 @@ class World:
                 scenario.robot.q0,
                 perception_every=self.perception_every,
                 seed=scenario.seed,
+                control_period=self.control_period,
             )
         reference: Callable[[float], np.ndarray]
         if scenario.reference.pose is not None:

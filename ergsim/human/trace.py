@@ -203,6 +203,23 @@ class MarkerTrace:
             s = minimum_jerk(s)
         return p0 + (self.positions[k + 1] - p0) * s
 
+    def positions_at(self, times: np.ndarray) -> np.ndarray:
+        """(N, M, 3) positions at each of ``times`` (s, finite), m: :meth:`position` at each time,
+        value for value (the same operations on each element, vectorised over time), for the
+        control ticks of a block of a run (:class:`ergsim.sim.environment.Person`)."""
+        query = np.asarray(times, dtype=float).reshape(-1)
+        count = self.times.shape[0]
+        k = np.clip(np.searchsorted(self.times, query, side="right") - 1, 0, count - 2)
+        t0 = self.times[k]
+        s = (query - t0) / (self.times[k + 1] - t0)
+        p0 = self.positions[k]
+        weight = minimum_jerk(s) if self.interpolation == "min_jerk" else s
+        out = p0 + (self.positions[k + 1] - p0) * weight[:, None, None]
+        out[s == 0.0] = p0[s == 0.0]
+        out[query <= self._first] = self.positions[0]
+        out[query >= self._last] = self.positions[-1]
+        return out
+
     def sample(self, times: Sequence[float] | np.ndarray) -> np.ndarray:
         """(N, M, 3) positions at each of ``times`` (s), m: :meth:`position` vectorised over time."""
         query = np.asarray(times, dtype=float).reshape(-1)

@@ -16,6 +16,7 @@ import numpy as np
 
 from ergsim.erg.constraints import ObstacleConstraint
 from ergsim.human import HeadPart, LowerArmPart, MarkerTracker, PartGeometry, UpperArmPart, part_geometry
+from ergsim.human.body import COINCIDENT, part_markers
 from ergsim.ik import IKSolver
 from ergsim.obstacles import KINDS
 from ergsim.pose import PoseKeyframes, plate_pose
@@ -60,8 +61,33 @@ def _move(obstacle: ObstacleConstraint, geometry: PartGeometry) -> None:
     KINDS[geometry.kind].follow(obstacle, geometry)
 
 
+#: Control ticks of people's true geometry computed at once (:meth:`Person.follow_truth`).
+TRUTH_BLOCK_TICKS = 1000
+
+
+class _TruthBlock:
+    """Every body part's true geometry over the control ticks ``first`` … ``first + count − 1``
+    (times ``ticks · dt``), computed at once: per part, its points per tick (m) and whether its
+    markers were all seen (or held) then."""
+
+    def __init__(self, first: int, times: np.ndarray, points: list[tuple[np.ndarray, ...]], valid: list[np.ndarray]):
+        self.first = first
+        self.times = times
+        self.points = points
+        self.valid = valid
+
+    def covers(self, k: int) -> bool:
+        return self.first <= k < self.first + self.times.shape[0]
+
+
 class Person:
-    """One person: a true and a perceived obstacle per body part."""
+    """One person: a true and a perceived obstacle per body part.
+
+    The true parts follow the trace every control tick (:meth:`follow_truth`): the trace is
+    recorded data, so their geometry is computed for a block of ticks at once, vectorised over
+    time, with the same operations as :meth:`update_truth` (the reference, one tick at a time)
+    and so the same values.
+    """
 
     def __init__(self, spec: HumanSpec, perception: PerceptionSpec, rng: np.random.Generator, body=None) -> None:
         self.name = spec.name
@@ -73,6 +99,8 @@ class Person:
         self.perception = Perception(self.trace, perception.latency, perception.noise_std, perception.dropout, rng)
         self.tracker = MarkerTracker(self.trace.markers, spec.trace.max_gap)
         self._last_truth = np.full((len(self.trace.markers), 3), np.nan)
+        self._columns = {name: index for index, name in enumerate(self.trace.markers)}
+        self._block: _TruthBlock | None = None
 
     def _positions(self, markers: np.ndarray) -> dict[str, np.ndarray]:
         return dict(zip(self.trace.markers, markers, strict=True))
@@ -87,6 +115,57 @@ class Person:
             geometry = part_geometry(part, positions)
             if geometry is not None:
                 _move(obstacle, geometry)
+
+    def follow_truth(self, k: int, t: float, dt: float) -> None:
+        """Move the true obstacles to the trace at control tick ``k`` (time ``t`` = ``k · dt``, s),
+        as :meth:`update_truth` does, from the precomputed block of ticks (the next one when ``k``
+        leaves it). The ticks come in order, as the loop runs them (a ValueError otherwise)."""
+        block = self._block
+        if block is None or not block.covers(k):
+            if block is not None and k != block.first + block.times.shape[0]:
+                raise ValueError(f"{self.name}: tick {k} does not follow tick {block.first + block.times.shape[0] - 1}")
+            block = self._block = self._truth_block(k, dt)
+        j = k - block.first
+        if block.times[j] != t:
+            raise ValueError(f"{self.name}: tick {k} is at {block.times[j]!r} s, not {t!r} s")
+        for obstacle, part, points, valid in zip(self.true, self.parts, block.points, block.valid, strict=True):
+            if valid[j]:
+                if part.kind == "sphere":
+                    obstacle.move(points[0][j], checked=True)
+                else:
+                    obstacle.move(points[0][j], points[1][j], checked=True)
+
+    def _truth_block(self, first: int, dt: float, count: int = TRUTH_BLOCK_TICKS) -> _TruthBlock:
+        """The parts' geometry over ticks ``first`` … ``first + count − 1``, the markers held at
+        their last seen positions as in :meth:`update_truth` (from where the truth was last
+        updated, and then from block to block)."""
+        times = np.arange(first, first + count) * dt
+        now = self.trace.positions_at(times)  # (N, M, 3)
+        seen = np.isfinite(now).all(axis=2)  # (N, M)
+        ticks = np.arange(count)[:, None]
+        latest = np.maximum.accumulate(np.where(seen, ticks, -1), axis=0)  # the last tick each marker was seen
+        last_seen = now[np.maximum(latest, 0), np.arange(now.shape[1])]
+        held = np.where((latest >= 0)[:, :, None], last_seen, self._last_truth)
+        self._last_truth = held[-1].copy()
+        points, valid = [], []
+        for part in self.parts:
+            columns = [held[:, self._columns[marker]] for marker in part_markers(part)]
+            finite = np.all([np.isfinite(c).all(axis=1) for c in columns], axis=0)
+            if part.kind == "sphere":
+                points.append((columns[0].copy(),))
+            elif isinstance(part, UpperArmPart):
+                points.append((columns[0].copy(), columns[1].copy()))
+            else:
+                elbow, forearm = columns
+                along = forearm - elbow
+                length = np.array([np.linalg.norm(a) for a in along])
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    wrist = forearm + (part.wrist_shift / length)[:, None] * along
+                coincident = length < COINCIDENT
+                wrist[coincident] = forearm[coincident]
+                points.append((elbow.copy(), wrist))
+            valid.append(finite)
+        return _TruthBlock(first, times, points, valid)
 
     def perceive(self, t: float, events: list[EnvironmentEvent]) -> None:
         """Take a perception sample at ``t`` and move the perceived obstacles."""
@@ -164,8 +243,10 @@ class Environment:
     Args:
         humans, perception, pose: the scenario's sections.
         robot, q_min, q_max, q0: for the IK (joint range in rad, initial configuration).
-        control_period: s; perception_every: control ticks per perception sample.
+        perception_every: control ticks per perception sample.
         seed: the scenario's seed (the only randomness).
+        control_period: s; given, the people's true geometry is computed for blocks of ticks at
+            once (:meth:`Person.follow_truth`), else one tick at a time.
     """
 
     def __init__(
@@ -179,10 +260,12 @@ class Environment:
         q0: np.ndarray,
         perception_every: int,
         seed: int,
+        control_period: float | None = None,
     ) -> None:
         rng = np.random.default_rng(seed)
         self.people = [Person(spec, perception, rng, robot.body) for spec in humans]
         self.perception_every = perception_every
+        self.control_period = control_period
         self.events: list[EnvironmentEvent] = []
         self.target = PoseTarget(pose, perception, rng) if pose is not None else None
         self.q_r = np.array(q0, dtype=float)
@@ -213,8 +296,12 @@ class Environment:
 
     def update(self, k: int, t: float) -> None:
         """Control tick ``k`` at time ``t``: truth every tick, perception and IK at their rate."""
+        dt = self.control_period
         for person in self.people:
-            person.update_truth(t)
+            if dt is None:
+                person.update_truth(t)
+            else:
+                person.follow_truth(k, t, dt)
         if k % self.perception_every:
             return
         for person in self.people:

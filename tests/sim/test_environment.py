@@ -114,3 +114,34 @@ reference:
     assert environment.ik_unreachable == 1
     q_r = environment.reference(2.0)
     assert np.all(q_r >= limits.q_min) and np.all(q_r <= limits.q_max)
+
+
+def test_truth_in_blocks_is_the_truth_tick_by_tick(tmp_path, robot, limits):
+    """The true parts computed for blocks of ticks at once (a hidden marker held, over block
+    boundaries) take exactly the values of the one-tick-at-a-time reference, every tick."""
+    spec = scenario(tmp_path)
+    blocks = Environment(
+        spec.humans, spec.perception, None, robot, limits.q_min, limits.q_max, Q0, 10, 0, control_period=0.001
+    )
+    reference = environment_of(spec, robot, limits)
+    for k in range(2300):  # past the trace's end (2 s) and over two block boundaries
+        t = k * 0.001
+        blocks.update(k, t)
+        reference.update(k, t)
+        for ours, theirs in zip(blocks.true_obstacles, reference.true_obstacles, strict=True):
+            if ours.kind == "sphere":
+                assert np.array_equal(ours.center, theirs.center), (k, ours.name)
+            else:
+                assert np.array_equal(ours.start, theirs.start) and np.array_equal(ours.end, theirs.end), (k, ours.name)
+    with pytest.raises(ValueError, match="does not follow"):
+        blocks.people[0].follow_truth(5000, 5.0, 0.001)
+
+
+def test_positions_at_is_position_at_each_time():
+    trace = keyframe_trace([(0.0, ARM), (1.0, {k: [v[0] - 0.5, v[1], v[2]] for k, v in ARM.items()})])
+    sampled = trace.resampled(100.0)
+    times = np.concatenate([[-1.0, 0.0], np.arange(0, 1200) * 0.001, [1.0, 3.0]])
+    for source in (trace, sampled):
+        block = source.positions_at(times)
+        for t, row in zip(times, block, strict=True):
+            assert np.array_equal(row, source.position(float(t)), equal_nan=True), t
