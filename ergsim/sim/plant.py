@@ -17,6 +17,7 @@ measured state is the true state (the same arrays).
 from __future__ import annotations
 
 import contextlib
+import math
 
 import numpy as np
 
@@ -67,6 +68,7 @@ class PyBulletPlant:
         self.last_friction = np.zeros(7)
         self.description = description if description is not None else PandaDescription()
         self.limits = limits if limits is not None else PandaLimits()
+        self._tau_min = -self.limits.tau_max
         self.dt = checks.positive("dt", dt)
         self.client = pybullet.connect(pybullet.DIRECT)
         try:
@@ -117,7 +119,7 @@ class PyBulletPlant:
         if self.sensing is not None:
             self.sensing.reset()
         self._read_state()
-        self.last_ee_twist = self.ee_twist()
+        self.last_ee_twist = self._ee_twist
 
     @property
     def t(self) -> float:
@@ -128,6 +130,7 @@ class PyBulletPlant:
         return self._t0 + self.steps * self.dt
 
     def _read_state(self) -> None:
+        """Read the joint state and the end-effector twist (one call each)."""
         states = pybullet.getJointStates(self.body, self.joint_indices, physicsClientId=self.client)
         self.q = np.array([s[0] for s in states])
         self.dq = np.array([s[1] for s in states])
@@ -135,6 +138,7 @@ class PyBulletPlant:
             self.q_measured, self.dq_measured = self.q, self.dq
         else:
             self.q_measured, self.dq_measured = self.sensing.measure(self.q, self.dq)
+        self._ee_twist = self.ee_twist()
 
     def ee_twist(self) -> np.ndarray:
         """The true end-effector twist [ṗ_e, ω_e] in the base frame, m/s and rad/s (also kept,
@@ -161,17 +165,19 @@ class PyBulletPlant:
         torque the motors applied (Nm) and the reflexes that started at this step.
         """
         tau_cmd = np.asarray(tau_cmd, dtype=float)
-        self.last_ee_twist = self.ee_twist()
-        reflexes = self.monitor.check(self.t, self.q, self.dq, tau_cmd, self.last_ee_twist)
+        self.last_ee_twist = self._ee_twist  # the state now: read at the end of the last step
+        t = self.t
+        reflexes = self.monitor.check(t, self.q, self.dq, tau_cmd, self.last_ee_twist)
         tau_sent = tau_cmd
         if self.interface is not None:
-            tau_sent, lost = self.interface.send(tau_cmd, self.t)
+            tau_sent, lost = self.interface.send(tau_cmd, t)
             if lost is not None:
                 self.monitor.record(lost)
                 reflexes.append(lost)
-        tau = np.clip(tau_sent, -self.limits.tau_max, self.limits.tau_max)
-        if not np.all(np.isfinite(tau)):
-            raise FloatingPointError(f"non-finite torque command at t={self.t:.3f} s: {tau_cmd}")
+        # np.clip's values at a fraction of its cost
+        tau = np.minimum(np.maximum(tau_sent, self._tau_min), self.limits.tau_max)
+        if not math.isfinite(float(tau.sum())):  # saturated: only a NaN is left to catch
+            raise FloatingPointError(f"non-finite torque command at t={t:.3f} s: {tau_cmd}")
         joint_torque = tau
         if self.friction is not None:
             self.last_friction = self.friction.torque(self.dq)

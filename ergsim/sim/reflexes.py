@@ -39,6 +39,12 @@ class Reflex:
         return f"{self.kind}{where}: {self.value:.4g} beyond {self.limit:.4g} {unit} at t={self.t:.3f} s"
 
 
+#: How far inside the end-effector speed limits (relative) the fast test of
+#: :meth:`ReflexMonitor.check` passes a tick without the full check (its squared sums round
+#: differently from the norms the full check compares).
+FAST_TEST_MARGIN = 1e-9
+
+
 class ReflexMonitor:
     """Watches the limits of a :class:`PandaLimits` on the true state.
 
@@ -53,9 +59,37 @@ class ReflexMonitor:
         self.reflexes: list[Reflex] = []
         self.max_violation = dict.fromkeys(REFLEX_KINDS, 0.0)
         self._active = dict.fromkeys(REFLEX_KINDS, False)
+        self._any_active = False
+        # The fast test of a tick with every limit respected: [τ, q, q̇] within these bounds, and
+        # the squared end-effector speeds below these (a hair inside the limits, so that a tick
+        # the test passes is one the full check would find within every limit).
+        self._low = np.concatenate([-limits.tau_max, limits.q_min, -limits.dq_max])
+        self._high = np.concatenate([limits.tau_max, limits.q_max, limits.dq_max])
+        self._state = np.empty(21)
+        self._inside = np.empty(21, dtype=bool)
+        self._linear_sq = (limits.ee_linear_speed_max * (1.0 - FAST_TEST_MARGIN)) ** 2
+        self._angular_sq = (limits.ee_angular_speed_max * (1.0 - FAST_TEST_MARGIN)) ** 2
 
     def check(self, t: float, q: np.ndarray, dq: np.ndarray, tau_cmd: np.ndarray, ee_twist: np.ndarray) -> list[Reflex]:
-        """Check one control tick; return the reflexes that start at this tick."""
+        """Check one control tick; return the reflexes that start at this tick.
+
+        A tick with every limit plainly respected and no reflex active (nearly every tick) is
+        decided by one vectorised comparison; any other tick by the full check of each kind."""
+        if not self._any_active:
+            state = self._state
+            state[:7] = tau_cmd
+            state[7:14] = q
+            state[14:] = dq
+            inside = np.less_equal(self._low, state, out=self._inside)
+            if inside.all() and np.less_equal(state, self._high, out=self._inside).all():
+                vx, vy, vz, wx, wy, wz = ee_twist.tolist()
+                if vx * vx + vy * vy + vz * vz < self._linear_sq and wx * wx + wy * wy + wz * wz < self._angular_sq:
+                    return []
+        return self._check(t, q, dq, tau_cmd, ee_twist)
+
+    def _check(
+        self, t: float, q: np.ndarray, dq: np.ndarray, tau_cmd: np.ndarray, ee_twist: np.ndarray
+    ) -> list[Reflex]:
         lim = self.limits
         excess_by_kind = {
             "torque": (np.abs(tau_cmd) - lim.tau_max, np.abs(tau_cmd), lim.tau_max),
@@ -100,6 +134,7 @@ class ReflexMonitor:
                 reflex = Reflex(kind, t, value, limit, joint)
                 self.reflexes.append(reflex)
                 started.append(reflex)
-            self._active[kind] = True
+            self._active[kind] = self._any_active = True
         else:
             self._active[kind] = False
+            self._any_active = any(self._active.values())

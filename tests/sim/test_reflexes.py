@@ -49,3 +49,45 @@ def test_joint_range_both_sides(limits):
     assert reflex.kind == "joint_position" and reflex.joint == 6 and reflex.limit == limits.q_min[5]
     assert monitor.max_violation["joint_position"] == pytest.approx(0.2)
     assert reflex.as_dict()["kind"] == "joint_position"
+
+
+def test_the_fast_test_decides_as_the_full_check(limits):
+    """Ticks on, just inside and just beyond every limit (and NaN): the monitor with its fast
+    test reports the same onsets and keeps the same largest violations as the full check alone."""
+    rng = np.random.default_rng(4)
+    fast, full = ReflexMonitor(limits), ReflexMonitor(limits)
+    full.check = full._check  # the full check of every kind, every tick
+    edges = {
+        "tau": limits.tau_max,
+        "q_low": limits.q_min,
+        "q_high": limits.q_max,
+        "dq": limits.dq_max,
+    }
+    for k in range(4000):
+        q = rng.uniform(limits.q_min, limits.q_max)
+        dq = rng.uniform(-0.5, 0.5, 7) * limits.dq_max
+        tau = rng.uniform(-0.5, 0.5, 7) * limits.tau_max
+        twist = rng.uniform(-0.3, 0.3, 6)
+        joint = rng.integers(7)
+        which = rng.integers(8)
+        nudge = rng.choice([-1e-12, 0.0, 1e-12, 1e-3])
+        if which == 0:
+            tau[joint] = edges["tau"][joint] * (1 + nudge) * rng.choice([-1, 1])
+        elif which == 1:
+            q[joint] = edges["q_low"][joint] - nudge
+        elif which == 2:
+            q[joint] = edges["q_high"][joint] + nudge
+        elif which == 3:
+            dq[joint] = edges["dq"][joint] * (1 + nudge) * rng.choice([-1, 1])
+        elif which == 4:
+            direction = rng.normal(size=3)
+            twist[:3] = direction / np.linalg.norm(direction) * limits.ee_linear_speed_max * (1 + nudge)
+        elif which == 5:
+            direction = rng.normal(size=3)
+            twist[3:] = direction / np.linalg.norm(direction) * limits.ee_angular_speed_max * (1 + nudge)
+        elif which == 6 and k % 50 == 0:
+            dq[joint] = np.nan
+        t = k * 0.001
+        assert fast.check(t, q, dq, tau, twist) == full.check(t, q, dq, tau, twist), k
+    assert fast.reflexes == full.reflexes and len(fast.reflexes) > 100
+    assert fast.max_violation == full.max_violation
