@@ -106,7 +106,8 @@ def _observers(
     world = episode.world
     scenario = world.scenario
     compiled = episode.governor is not None and episode.governor.kernel_name == "native"
-    measure = Measure(world.robot, episode.true_obstacles, episode.perceived, mesh, compiled=compiled)
+    kernel = episode.governor.kernel if compiled else None
+    measure = Measure(world.robot, episode.true_obstacles, episode.perceived, mesh, compiled=compiled, kernel=kernel)
     safety = SafetyMetrics(
         measure, scenario.windows, world.erg_every, max(1, round(REACH_SAMPLE_PERIOD / plant.dt)), plant.dt
     )

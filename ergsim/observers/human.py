@@ -80,12 +80,18 @@ class HumanMetrics:
         # Set by an ERG tick whose prediction is valid: the control tick that follows (the same
         # state, the same perceived obstacles) counts whether the ERG saw a body part violated.
         self._count_perceived = False
+        # The true obstacles that are the people's parts (by their index in the measure's order).
+        self._parts = np.array([name in self.names for name in measure.true_names], dtype=bool)
 
     def on_erg(self, t: float, step: GovernorStep) -> None:
         self.delta = step.delta
         self._count_perceived = bool(self.names) and bool(step.prediction_valid)
 
     def on_control(self, tick: ControlTick) -> None:
+        if not self._count_perceived and self._episode is None:
+            parts = self.measure.clearance_values(tick)[self._parts]
+            if not parts.size or parts.min() >= NEAR_PERSON:  # no one near: nothing to count (most ticks)
+                return
         delta_zero = self.delta <= 0.0
         clearances = self.measure.clearances(tick)
         violated = [(name, -value) for name, value in clearances.items() if value < 0.0 and name in self.names]

@@ -26,6 +26,9 @@ class Measure:
         compiled: compute the clearances with the compiled kernel's geometry
             (:class:`CompiledClearances`; the same method, parity-tested), as runs of the
             compiled ERG kernel do; the Python constraints' ``clearance`` otherwise.
+        kernel: the compiled ERG kernel of the run, whose ``body_points`` (the same forward
+            kinematics as :meth:`RobotData.body_points`, value for value, in one call) then
+            gives the body points; None: the robot's Pinocchio data in Python.
     """
 
     def __init__(
@@ -35,15 +38,21 @@ class Measure:
         perceived: dict[str, ObstacleConstraint],
         mesh: MeshClearance | None = None,
         compiled: bool = False,
+        kernel=None,
     ) -> None:
         self.data = robot.create_data()
+        self._body_points = kernel.body_points if kernel is not None else self.data.body_points
         self.true_obstacles = tuple(true_obstacles)
+        self.true_names = [o.name for o in self.true_obstacles]
         self.perceived_obstacles = dict(perceived)
         self.mesh = mesh
         self._k: int | None = None
         self._cache: dict[str, object] = {}
         n_points = robot.body.n_points
-        self._true = CompiledClearances(self.true_obstacles, n_points) if compiled and self.true_obstacles else None
+        moving = [o.name in self.perceived_obstacles for o in self.true_obstacles]  # people's parts
+        self._true = (
+            CompiledClearances(self.true_obstacles, n_points, moving) if compiled and self.true_obstacles else None
+        )
         self._perceived = (
             CompiledClearances(tuple(self.perceived_obstacles.values()), n_points)
             if compiled and self.perceived_obstacles
@@ -59,19 +68,28 @@ class Measure:
 
     def points(self, tick: ControlTick) -> np.ndarray:
         """The robot's body points at the true q (p_1…p_{n+1} and the payload's centre), (P, 3), m."""
-        return self._cached(tick, "points", lambda: self.data.body_points(tick.q))
+        return self._cached(tick, "points", lambda: self._body_points(tick.q))
+
+    def clearance_values(self, tick: ControlTick) -> np.ndarray:
+        """The body's clearance (segments less their capsules' radii) to every true obstacle, m
+        (negative inside), in the order of ``true_obstacles``; the array is this tick's (read
+        it, do not keep it)."""
+
+        def compute() -> np.ndarray:
+            if not self.true_obstacles:
+                return np.zeros(0)
+            points = self.points(tick)
+            if self._true is not None:
+                return self._true(points)
+            return np.array([float(o.clearance(points)) for o in self.true_obstacles])
+
+        return self._cached(tick, "clearance_values", compute)
 
     def clearances(self, tick: ControlTick) -> dict[str, float]:
-        """The body's clearance (segments less their capsules' radii) to every true obstacle, m
-        (negative inside)."""
-
-        def compute() -> dict[str, float]:
-            points = self.points(tick) if self.true_obstacles else None
-            if self._true is not None:
-                return dict(zip(self._true.names, self._true(points).tolist(), strict=True))
-            return {o.name: float(o.clearance(points)) for o in self.true_obstacles}
-
-        return self._cached(tick, "clearances", compute)
+        """:meth:`clearance_values` by obstacle name, m."""
+        return self._cached(
+            tick, "clearances", lambda: dict(zip(self.true_names, self.clearance_values(tick).tolist(), strict=True))
+        )
 
     def perceived_clearances(self, tick: ControlTick) -> dict[str, float]:
         """Segment-model clearance of every perceived body part, m."""
@@ -93,10 +111,12 @@ class Measure:
 
 class CompiledClearances:
     """The least clearance of the body to each of ``obstacles`` (m), computed by the compiled
-    kernel's geometry (``ergsim._native``) in one call; the obstacles' current geometry (people
-    move) is copied to it first."""
+    kernel's geometry (``ergsim._native``) in one call; the current geometry of the obstacles
+    that move (``moving``, default all: people's parts) is copied to it first."""
 
-    def __init__(self, obstacles: Sequence[ObstacleConstraint], n_points: int) -> None:
+    def __init__(
+        self, obstacles: Sequence[ObstacleConstraint], n_points: int, moving: Sequence[bool] | None = None
+    ) -> None:
         from ergsim.erg.native import compiled_obstacle, native_module, sync_obstacle
 
         self.native = native_module()
@@ -104,10 +124,12 @@ class CompiledClearances:
         self.obstacles = tuple(obstacles)
         self.names = [o.name for o in self.obstacles]
         self.compiled = [compiled_obstacle(o, n_points) for o in self.obstacles]
+        moves = [True] * len(self.obstacles) if moving is None else list(moving)
+        self._moving = [(o, twin) for o, twin, m in zip(self.obstacles, self.compiled, moves, strict=True) if m]
         self._out = np.zeros(len(self.obstacles))
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
-        for obstacle, twin in zip(self.obstacles, self.compiled, strict=True):
+        for obstacle, twin in self._moving:
             self._sync(obstacle, twin)
         self.native.least_clearances(self.compiled, points, self._out)
         return self._out

@@ -23,6 +23,13 @@ REACH_SAMPLE_PERIOD = 0.01
 STANDSTILL_SPEED = 0.01
 
 
+def _greatest(current: float, values: np.ndarray) -> float:
+    """``max(current, v)`` over ``values`` in turn, as Python's ``max`` takes them: a NaN value
+    never wins (``v > current`` is false)."""
+    values = values[values > current]
+    return float(values.max()) if values.size else current
+
+
 class _Window:
     """Metrics between two times of ``expect: windows:`` (:class:`ergsim.summary.WindowSummary`).
 
@@ -120,6 +127,10 @@ class _Window:
         )
 
 
+#: Control ticks whose state :class:`SafetyMetrics` keeps before it reduces them at once.
+BLOCK_TICKS = 1000
+
+
 class SafetyMetrics:
     """Accumulates summary.json's run-wide metrics, on the true state.
 
@@ -128,6 +139,11 @@ class SafetyMetrics:
     whether a static obstacle is violated,
     the windows' metrics. Every ``clearance_every`` ticks: the mesh and perceived clearances.
     Every ERG tick: Δ and the tick's compute time.
+
+    The per-tick figures are kept in preallocated arrays, a row per tick, and reduced a block
+    of :data:`BLOCK_TICKS` ticks at a time (vectorised; the same values as one tick at a time:
+    norms of rows, least and greatest values, counts); reading a figure reduces what is kept.
+    The windows' metrics, which follow the ticks in order, are taken tick by tick.
 
     Args:
         measure: the tick's shared measurements.
@@ -149,28 +165,41 @@ class SafetyMetrics:
         self.measure = measure
         self.clearance_every = clearance_every
         self.reach_every = reach_every
-        self.reach_t: list[float] = []
-        self.reach_q: list[np.ndarray] = []
-        self.reference_changed_at = 0.0  # s: the last tick at which q_r changed
+        self._reach_t: list[float] = []
+        self._reach_q: list[np.ndarray] = []
+        self._reference_changed_at = 0.0  # s: the last tick at which q_r changed
         self._last_q_r: np.ndarray | None = None
         names = [o.name for o in measure.true_obstacles]
-        self.obstacle_violation = dict.fromkeys(names, 0.0)
+        self.names = names
+        self._violation = np.zeros(len(names))
         self.static_names = [name for name in names if name not in measure.perceived_obstacles]
-        self.static_violation_ticks = 0
-        self.min_clearance = dict.fromkeys(names, math.inf)
+        self._static = np.array([name not in measure.perceived_obstacles for name in names], dtype=bool)
+        self._static_violation_ticks = 0
+        self._min_clearance = np.full(len(names), math.inf)
         self.min_mesh_clearance = dict.fromkeys(names, math.inf)
         self.min_perceived_clearance = dict.fromkeys(measure.perceived_obstacles, math.inf)
         self.windows = [_Window(start, stop, names, dt) for start, stop in windows]
         self._reference_data = measure.data.robot.create_data() if self.windows else None  # the body at q_r
         self._reference_k: int | None = None  # the tick of the cached clearance at q_r
         self._reference_value = math.inf
-        self.max_error = {"qr_q": 0.0, "qr_qv": 0.0}
-        self.max_ee_speed = 0.0
+        self._max_error = {"qr_q": 0.0, "qr_qv": 0.0}
+        self._max_ee_speed = 0.0
         self.deltas: list[float] = []
         self.compute_ms: list[float] = []
         self.delta = math.inf  # the latest Δ: q_v is held while it is 0
-        self.delta_zero_ticks = 0
-        self.max_speed_when_delta_zero = 0.0
+        self._delta_zero_ticks = 0
+        self._max_speed_when_delta_zero = 0.0
+        # The block being filled: one row per control tick.
+        n = measure.data.nq
+        self._rows = 0
+        self._k = np.zeros(BLOCK_TICKS, dtype=np.int64)
+        self._t = np.zeros(BLOCK_TICKS)
+        self._q = np.zeros((BLOCK_TICKS, n))
+        self._q_r = np.zeros((BLOCK_TICKS, n))
+        self._q_v = np.zeros((BLOCK_TICKS, n))
+        self._v = np.zeros((BLOCK_TICKS, 3))
+        self._delta = np.zeros(BLOCK_TICKS)
+        self._clearance = np.zeros((BLOCK_TICKS, len(names)))
 
     def on_erg(self, t: float, step: GovernorStep) -> None:
         self.delta = step.delta
@@ -181,42 +210,129 @@ class SafetyMetrics:
                 window.on_erg(step.delta)
 
     def on_control(self, tick: ControlTick) -> None:
-        if self._last_q_r is None or not np.array_equal(tick.q_r, self._last_q_r):
-            self.reference_changed_at = tick.t
-            self._last_q_r = tick.q_r.copy()
-        if tick.k % self.reach_every == 0:
-            self.reach_t.append(tick.t)
-            self.reach_q.append(tick.q)
-        ee_speed = float(np.linalg.norm(tick.ee_twist[:3]))
-        self.max_ee_speed = max(self.max_ee_speed, ee_speed)
-        error_q = float(np.linalg.norm(tick.q_r - tick.q))
-        error_qv = float(np.linalg.norm(tick.q_r - tick.q_v))
-        self.max_error["qr_q"] = max(self.max_error["qr_q"], error_q)
-        self.max_error["qr_qv"] = max(self.max_error["qr_qv"], error_qv)
-        if self.delta <= 0.0:
-            self.delta_zero_ticks += 1
-            self.max_speed_when_delta_zero = max(self.max_speed_when_delta_zero, ee_speed)
-        clearances = self.measure.clearances(tick)
-        if any(clearances[name] < 0.0 for name in self.static_names):
-            self.static_violation_ticks += 1
-        for name, value in clearances.items():
-            if value < self.min_clearance[name]:
-                self.min_clearance[name] = value
-            if -value > self.obstacle_violation[name]:
-                self.obstacle_violation[name] = -value
-        for window in self.windows:
-            if window.contains(tick.t):
-                ee_position = self.measure.points(tick)[self.measure.data.nq]
-                window.on_control(
-                    tick.t, (error_q, error_qv), tick.q_v, ee_position, ee_speed, clearances, self.delta <= 0.0
-                )
-                if tick.k % self.clearance_every == 0 and self.measure.true_obstacles:
-                    window.on_reference_clearance(self._reference_clearance(tick))
+        row = self._rows
+        self._k[row] = tick.k
+        self._t[row] = tick.t
+        self._q[row] = tick.q
+        self._q_r[row] = tick.q_r
+        self._q_v[row] = tick.q_v
+        self._v[row] = tick.ee_twist[:3]
+        self._delta[row] = self.delta
+        measure = self.measure
+        if self.names:
+            self._clearance[row] = measure.clearance_values(tick)
+        self._rows = row + 1
+        if self.windows:
+            self._windows(tick)
         if tick.k % self.clearance_every == 0:
-            for name, value in self.measure.mesh_clearances(tick).items():
+            for name, value in measure.mesh_clearances(tick).items():
                 self.min_mesh_clearance[name] = min(self.min_mesh_clearance[name], value)
-            for name, value in self.measure.perceived_clearances(tick).items():
+            for name, value in measure.perceived_clearances(tick).items():
                 self.min_perceived_clearance[name] = min(self.min_perceived_clearance[name], value)
+        if self._rows == BLOCK_TICKS:
+            self.flush()
+
+    def _windows(self, tick: ControlTick) -> None:
+        """The windows' metrics of this tick (they follow the ticks in order)."""
+        inside = [window for window in self.windows if window.contains(tick.t)]
+        if not inside:
+            return
+        ee_speed = float(np.linalg.norm(tick.ee_twist[:3]))
+        errors = (float(np.linalg.norm(tick.q_r - tick.q)), float(np.linalg.norm(tick.q_r - tick.q_v)))
+        clearances = self.measure.clearances(tick)
+        ee_position = self.measure.points(tick)[self.measure.data.nq]
+        for window in inside:
+            window.on_control(tick.t, errors, tick.q_v, ee_position, ee_speed, clearances, self.delta <= 0.0)
+            if tick.k % self.clearance_every == 0 and self.measure.true_obstacles:
+                window.on_reference_clearance(self._reference_clearance(tick))
+
+    def flush(self) -> None:
+        """Reduce the kept ticks into the run's figures (the same as taking them one at a time)."""
+        n = self._rows
+        if n == 0:
+            return
+        self._rows = 0
+        q, q_r, q_v, t = self._q[:n], self._q_r[:n], self._q_v[:n], self._t[:n]
+        previous = np.empty_like(q_r)
+        previous[1:] = q_r[:-1]
+        if self._last_q_r is None:
+            changed = np.ones(n, dtype=bool)
+            changed[1:] = (q_r[1:] != previous[1:]).any(axis=1)
+        else:
+            previous[0] = self._last_q_r
+            changed = (q_r != previous).any(axis=1)
+        if changed.any():
+            last = int(np.flatnonzero(changed)[-1])
+            self._reference_changed_at = float(t[last])
+        self._last_q_r = q_r[n - 1].copy()
+        sampled = np.flatnonzero(self._k[:n] % self.reach_every == 0)
+        self._reach_t.extend(t[sampled].tolist())
+        self._reach_q.extend(q[sampled].copy())
+        ee_speed = np.linalg.norm(self._v[:n], axis=1)
+        self._max_ee_speed = _greatest(self._max_ee_speed, ee_speed)
+        self._max_error["qr_q"] = _greatest(self._max_error["qr_q"], np.linalg.norm(q_r - q, axis=1))
+        self._max_error["qr_qv"] = _greatest(self._max_error["qr_qv"], np.linalg.norm(q_r - q_v, axis=1))
+        zero = self._delta[:n] <= 0.0
+        self._delta_zero_ticks += int(np.count_nonzero(zero))
+        self._max_speed_when_delta_zero = _greatest(self._max_speed_when_delta_zero, ee_speed[zero])
+        if self.names:
+            clearance = self._clearance[:n]
+            self._static_violation_ticks += int(np.count_nonzero((clearance[:, self._static] < 0.0).any(axis=1)))
+            for i in range(len(self.names)):
+                column = clearance[:, i]
+                self._min_clearance[i] = -_greatest(-self._min_clearance[i], -column)
+                self._violation[i] = _greatest(self._violation[i], -column)
+
+    # -- the figures (each reduces the kept ticks first) ---------------------------------------
+    @property
+    def reference_changed_at(self) -> float:
+        self.flush()
+        return self._reference_changed_at
+
+    @property
+    def reach_t(self) -> list[float]:
+        self.flush()
+        return self._reach_t
+
+    @property
+    def reach_q(self) -> list[np.ndarray]:
+        self.flush()
+        return self._reach_q
+
+    @property
+    def obstacle_violation(self) -> dict[str, float]:
+        self.flush()
+        return dict(zip(self.names, self._violation.tolist(), strict=True))
+
+    @property
+    def static_violation_ticks(self) -> int:
+        self.flush()
+        return self._static_violation_ticks
+
+    @property
+    def min_clearance(self) -> dict[str, float]:
+        self.flush()
+        return dict(zip(self.names, self._min_clearance.tolist(), strict=True))
+
+    @property
+    def max_error(self) -> dict[str, float]:
+        self.flush()
+        return dict(self._max_error)
+
+    @property
+    def max_ee_speed(self) -> float:
+        self.flush()
+        return self._max_ee_speed
+
+    @property
+    def delta_zero_ticks(self) -> int:
+        self.flush()
+        return self._delta_zero_ticks
+
+    @property
+    def max_speed_when_delta_zero(self) -> float:
+        self.flush()
+        return self._max_speed_when_delta_zero
 
     def _reference_clearance(self, tick: ControlTick) -> float:
         """The least clearance of the body at q_r to the true obstacles, m (for the windows)."""
