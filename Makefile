@@ -24,11 +24,13 @@ lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-# Lint, the whole suite, the paper's experiments replayed against their claims, and 20 random
-# static-obstacle scenes that must not be violated with the default terminal set (always run
+# Lint, the whole suite (on both cores: pytest-xdist, the tests sharing a module's fixture or a
+# Ray instance kept on one worker), the paper's experiments replayed against their claims, and 20
+# random static-obstacle scenes that must not be violated with the default terminal set (always run
 # afresh, --force: the rows of an interrupted `make test` are dropped, not resumed with older code).
+TEST_WORKERS ?= 2
 test: lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup --durations=15
 	$(BIN)/ergsim replay scenarios -j 2
 	$(BIN)/ergsim campaign -n 20 -j 2 --terminal default --quiet --force -o outputs/campaign-test
 

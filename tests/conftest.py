@@ -53,3 +53,24 @@ def exp1_constraints(limits: PandaLimits) -> list:
 def random_configurations(limits: PandaLimits, count: int, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     return rng.uniform(limits.q_min, limits.q_max, size=(count, 7))
+
+
+#: Test modules whose tests must share one worker under pytest-xdist (``make test`` runs the
+#: suite with ``-n 2 --dist loadgroup``): a local Ray instance at a time.
+ONE_WORKER_MODULES = ("tests.sweep.test_ray",)
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Under pytest-xdist, the tests of a module that use a module-scoped fixture (one run, one
+    built reader, shared) run on one worker, so the fixture is made once; so do the modules of
+    :data:`ONE_WORKER_MODULES`. Every other test goes to whichever worker is free."""
+    for item in items:
+        module = getattr(item, "module", None)
+        if module is None:
+            continue
+        definitions = getattr(item, "_fixtureinfo", None)
+        shared = definitions is not None and any(
+            fixture.scope == "module" for fixtures in definitions.name2fixturedefs.values() for fixture in fixtures
+        )
+        if shared or module.__name__ in ONE_WORKER_MODULES:
+            item.add_marker(pytest.mark.xdist_group(module.__name__))
