@@ -72,7 +72,7 @@ PARTIAL_SUFFIX = ".partial"
 ROBOT_DESCRIPTION = ("robot_description.urdf", "application/xml")
 
 _ENCODE = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode
-_CLEARANCE_KEYS = frozenset(("clearance", "mesh_clearance", "perceived_clearance"))
+_CLEARANCE_KEYS = frozenset(("clearance", "mesh_clearance", "perceived_clearance", "delta"))
 _RESERVED_SCENARIO_KEYS = frozenset(("name", "yaml"))
 _LEVELS = {1: LogLevel.Debug, 2: LogLevel.Info, 3: LogLevel.Warning, 4: LogLevel.Error}
 _NDARRAY = np.ndarray
@@ -489,9 +489,10 @@ class RunLog:
         """Log ``/constraints/clearance`` at simulation time t (s).
 
         Args:
-            obstacles: per obstacle name, ``clearance`` and ``mesh_clearance`` (m) and, for
-                perceived obstacles, ``perceived_clearance`` (m). A value that is None (not
-                computed) or not finite, like a missing key, is left out of the entry.
+            obstacles: per obstacle name, ``clearance`` and ``mesh_clearance`` (m), for
+                perceived obstacles ``perceived_clearance`` (m), and the obstacle's δ (``delta``,
+                m). A value that is None (not computed) or not finite, like a missing key, is left
+                out of the entry.
             limits: per limit name, its margin in the limit's own units; one that is None or not
                 finite is left out.
 
@@ -509,7 +510,7 @@ class RunLog:
                 unknown = ", ".join(sorted(map(str, values.keys() - _CLEARANCE_KEYS)))
                 raise ParameterError(
                     f"obstacles.{name}",
-                    f"unknown keys {unknown} (expected clearance, mesh_clearance, perceived_clearance)",
+                    f"unknown keys {unknown} (expected clearance, mesh_clearance, perceived_clearance, delta)",
                 )
             if "perceived_clearance" in values and perceived is not None and name not in perceived:
                 raise ParameterError(

@@ -32,7 +32,7 @@ class LogWriter:
     - every ERG tick: the ERG state (q_r, q_v, Δ and its terms, ρ, compute times), the events
       the tick reports (a CBF's infeasible QP) and an event when Δ reaches 0 and when it leaves 0;
     - every ``clearance_every`` control ticks: the segment, mesh and perceived clearance of
-      every obstacle and the limit margins.
+      every obstacle, its δ, and the limit margins.
 
     Args:
         log: the run log.
@@ -59,6 +59,8 @@ class LogWriter:
         self.environment = environment
         self.clearance_every = clearance_every
         self._previous_q_r: np.ndarray | None = None
+        #: Each true obstacle's δ, m (logged beside its clearances, for plots).
+        self._deltas = {o.name: float(o.delta) for o in measure.true_obstacles}
         self._delta_was_zero = False
 
     def on_erg(self, t: float, step: GovernorStep) -> None:
@@ -109,7 +111,7 @@ class LogWriter:
         measure = self.measure
         mesh = measure.mesh_clearances(tick)
         entries = {
-            name: {"clearance": value, "mesh_clearance": mesh.get(name)}
+            name: {"clearance": value, "mesh_clearance": mesh.get(name), "delta": self._deltas.get(name)}
             for name, value in measure.clearances(tick).items()
         }
         for name, value in measure.perceived_clearances(tick).items():
