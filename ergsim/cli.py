@@ -1029,6 +1029,35 @@ def compare(
     sys.exit(compare_command(list(scenarios), methods, overrides, output, jobs, scenes, seed, resume, force, quiet))
 
 
+@main.command()
+@click.argument("log", type=click.Path(path_type=Path, dir_okay=False))
+@click.option(
+    "--ros2",
+    "ros2_dir",
+    required=True,
+    type=click.Path(path_type=Path, file_okay=False),
+    help="Write a ROS 2 bag (rosbag2: metadata.yaml and an MCAP file) into this new folder.",
+)
+def export(log: Path, ros2_dir: Path):
+    """Export a run log (either format) as a ROS 2 bag: joint states, /tf, /robot_description,
+    markers, the ERG's state and clearances (ergsim_msgs), the events (/rosout).
+
+    \b
+    Examples:
+      ergsim export outputs/exp6_human_follow_reference/exp6_human_follow_reference.mcap --ros2 outputs/exp6_bag
+    """
+    from ergsim.log.export import export_ros2
+
+    try:
+        result = export_ros2(log, ros2_dir)
+    except ErgsimError as error:  # the folder exists, the log cannot be read
+        _fail(str(error))
+    for note in result.notes:
+        click.echo(f"note: {note}", err=True)
+    counts = ", ".join(f"{topic} {n}" for topic, n in result.counts.items())
+    click.echo(f"{result.path}: a ROS 2 bag of {sum(result.counts.values())} messages ({counts})")
+
+
 def entry() -> None:
     """Console entry point: library errors that escape become exit code 2 with their message;
     SIGTERM is handled as Ctrl-C (runs stop at a tick's end with finalised logs, exit 130)."""
