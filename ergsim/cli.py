@@ -20,7 +20,7 @@ from pathlib import Path
 import click
 
 from ergsim import __version__
-from ergsim.errors import ErgsimError
+from ergsim.errors import ErgsimError, ParameterError
 from ergsim.expectations import describe, shown_bound, shown_value
 from ergsim.jobs import terminate_as_interrupt
 
@@ -174,6 +174,16 @@ def main() -> None:
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no per-run report.")
 @click.option("--force", is_flag=True, help="Write into an existing output folder that ergsim did not create.")
 @click.option("--plot", "plot_figures", is_flag=True, help="Draw the paper's figures into OUTPUT/<name>/figures/.")
+@click.option("--live", is_flag=True, help="Serve the run on Foxglove's WebSocket server (127.0.0.1) while it runs.")
+@click.option(
+    "--port", type=click.IntRange(0, 65535), default=None, help="--live: the server's port (default 8765; 0: any free)."
+)
+@click.option(
+    "--pace",
+    type=click.FloatRange(min=0.0),
+    default=None,
+    help="--live: simulated s per wall-clock s (default 1, real time; 2: twice as fast; 0: as fast as it runs).",
+)
 def run(
     scenarios: tuple[Path, ...],
     output: Path,
@@ -182,6 +192,9 @@ def run(
     quiet: bool,
     force: bool,
     plot_figures: bool,
+    live: bool,
+    port: int | None,
+    pace: float | None,
 ):
     """Simulate one or more scenarios; write OUTPUT/<name>/<name>.mcap and summary.json.
 
@@ -190,10 +203,22 @@ def run(
       ergsim run scenarios/exp1_obstacle_free.yaml
       ergsim run scenarios/exp3_wall_with_dsm.yaml --set erg.update=literal -o /tmp/runs --check
       ergsim run scenarios/exp5_human_static_reference.yaml --plot
+      ergsim run scenarios/exp6_human_follow_reference.yaml --live --pace 2
     """
     from ergsim.build import build_world
+    from ergsim.log.live import DEFAULT_PORT, LiveView
     from ergsim.outputs import OutputError
     from ergsim.run import run_scenario
+
+    if not live and (port is not None or pace is not None):
+        _fail("--port and --pace go with --live")
+    view = None
+    if live:
+        view = LiveView(
+            port=DEFAULT_PORT if port is None else port,
+            pace=1.0 if pace is None else pace,
+            announce=lambda line: click.echo(line),
+        )
 
     loaded = _load(scenarios, overrides, quiet)
     _check_outputs(loaded, output, force)
@@ -208,8 +233,8 @@ def run(
     for scenario, world in zip(loaded, worlds, strict=True):
         progress = _Progress(scenario, enabled=not quiet)
         try:
-            result = run_scenario(scenario, output, progress=progress, force=force, world=world)
-        except OutputError as error:
+            result = run_scenario(scenario, output, progress=progress, force=force, world=world, live=view)
+        except (OutputError, ParameterError) as error:
             progress.close()
             _fail(str(error))
         progress.close()
@@ -481,6 +506,13 @@ def _print_replay_table(results: list[dict]) -> int:
     "and Ray's overhead per case (--duration: simulated s per case, default 1).",
 )
 @click.option(
+    "--log",
+    "log_costs",
+    is_flag=True,
+    help="Instead: what writing the log costs, medians in µs, this format beside the older JSON one, and in "
+    "a run of the scenario (default Exp. 6; --duration: simulated s, default 3).",
+)
+@click.option(
     "--markdown",
     "markdown_file",
     type=click.Path(path_type=Path, dir_okay=False),
@@ -493,6 +525,7 @@ def bench(
     overrides: tuple[str, ...],
     kernel: str,
     sweep_cases: int | None,
+    log_costs: bool,
     markdown_file: Path | None,
 ):
     """ERG tick time per scenario (mean, std, p50, p99, max in ms), like the paper's Fig. 14.
@@ -510,10 +543,14 @@ def bench(
       ergsim bench scenarios/exp1_obstacle_free.yaml --duration 3 --set rates.erg=1000
       ergsim bench --sweep 8
       ergsim bench --kernel both --markdown outputs/bench.md
+      ergsim bench --log
     """
     markdown = _BenchMarkdown(markdown_file)
     if sweep_cases is not None:
         _bench_sweeps(sweep_cases, duration or 1.0, markdown)
+        return markdown.write()
+    if log_costs:
+        _bench_log(scenarios, overrides, duration or 3.0, markdown)
         return markdown.write()
     from ergsim.bench import PARTS, bench_scenario, floor_ms
     from ergsim.summary import TickStats
@@ -633,6 +670,52 @@ def _measured_on(load_at_start: str, load_at_end: str) -> list[str]:
         f"load average (1, 5, 15 min) {load_at_start} at the start, {load_at_end} at the end; commit {commit}; "
         f"ergsim {__version__}, Python {platform.python_version()}.",
     ]
+
+
+def _bench_log(scenarios: tuple[Path, ...], overrides: tuple[str, ...], duration: float, markdown) -> None:
+    from ergsim.log.bench import encoding_costs, run_costs
+
+    paths = list(scenarios) or [Path("scenarios/exp6_human_follow_reference.yaml")]
+    loaded = _load(paths, overrides, quiet=True)
+    load = _load_average()
+    click.echo(_measured_on(load, load)[-1])  # the machine, its load and the commit
+    costs = encoding_costs()
+    click.echo("log writing, median µs per message (Exp. 6's shapes); older = JSON + Python mcap writer")
+    click.echo(f"{'channel':<26}{'this format':>12}{'older':>10}{'older/this':>12}")
+    markdown.table("channel", "this format (µs)", "older JSON (µs)", "older / this")
+    rates = {"joint_state": "1 kHz", "erg_state": "ERG", "clearance": "ERG", "tf": "ERG, 10 frames"}
+    for name, value in costs.protobuf.items():
+        old = costs.json.get(name)
+        label = f"{name} ({rates[name]})"
+        ratio = f"{old / value:.1f}" if old else ""
+        click.echo(f"{label:<26}{value:12.2f}{old if old else float('nan'):10.2f}{ratio:>12}")
+        markdown.row(label, f"{value:.2f}", f"{old:.2f}" if old else "", ratio)
+    for scenario in loaded:
+        run = run_costs(scenario, duration)
+        medians = {
+            "joint state (1 kHz)": run.median("joint_state"),
+            "ERG state": run.median("erg_state"),
+            "clearance": run.median("clearance"),
+            "/tf (ERG rate)": run.median("transforms"),
+            "/scene (20 Hz)": run.median("scene"),
+        }
+        click.echo(f"in a run of {scenario.name} ({run.sim_time:g} s simulated, its log written), median µs per call:")
+        click.echo("  " + ", ".join(f"{name} {value:.2f}" for name, value in medians.items()))
+        click.echo(
+            f"  every channel per 1 kHz tick: {run.amortised_median_us:.2f} µs (calls × medians), "
+            f"{run.amortised_mean_us:.2f} µs (all the time spent, preemptions and chunk compression included)"
+        )
+        click.echo(
+            f"  building the messages (medians): /tf {run.build_us['tf']:.2f} µs per ERG tick, "
+            f"/scene {run.build_us['scene']:.2f} µs per 20 Hz tick"
+        )
+        markdown.table(f"in a run of {scenario.name} ({run.sim_time:g} s)", "µs")
+        for name, value in medians.items():
+            markdown.row(f"{name}, median per call", f"{value:.2f}")
+        markdown.row("every channel per 1 kHz tick (calls × medians)", f"{run.amortised_median_us:.2f}")
+        markdown.row("every channel per 1 kHz tick (all the time spent)", f"{run.amortised_mean_us:.2f}")
+        markdown.row("building /tf, per ERG tick (median)", f"{run.build_us['tf']:.2f}")
+        markdown.row("building /scene, per 20 Hz tick (median)", f"{run.build_us['scene']:.2f}")
 
 
 def _bench_sweeps(cases: int, duration: float, markdown: _BenchMarkdown) -> None:
@@ -944,6 +1027,35 @@ def compare(
     from ergsim.compare import compare_command
 
     sys.exit(compare_command(list(scenarios), methods, overrides, output, jobs, scenes, seed, resume, force, quiet))
+
+
+@main.command()
+@click.argument("log", type=click.Path(path_type=Path, dir_okay=False))
+@click.option(
+    "--ros2",
+    "ros2_dir",
+    required=True,
+    type=click.Path(path_type=Path, file_okay=False),
+    help="Write a ROS 2 bag (rosbag2: metadata.yaml and an MCAP file) into this new folder.",
+)
+def export(log: Path, ros2_dir: Path):
+    """Export a run log (either format) as a ROS 2 bag: joint states, /tf, /robot_description,
+    markers, the ERG's state and clearances (ergsim_msgs), the events (/rosout).
+
+    \b
+    Examples:
+      ergsim export outputs/exp6_human_follow_reference/exp6_human_follow_reference.mcap --ros2 outputs/exp6_bag
+    """
+    from ergsim.log.export import export_ros2
+
+    try:
+        result = export_ros2(log, ros2_dir)
+    except ErgsimError as error:  # the folder exists, the log cannot be read
+        _fail(str(error))
+    for note in result.notes:
+        click.echo(f"note: {note}", err=True)
+    counts = ", ".join(f"{topic} {n}" for topic, n in result.counts.items())
+    click.echo(f"{result.path}: a ROS 2 bag of {sum(result.counts.values())} messages ({counts})")
 
 
 def entry() -> None:
