@@ -35,6 +35,9 @@ class BenchResult:
     predictions: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     sim_time: float = 0.0
     wall_time: float = 0.0
+    #: Per ERG tick: the safeguard accepted the full step and it landed on q_r with ρ_rep = 0, so
+    #: its acceptance rollout's input (q_r) did not depend on the prediction's Δ.
+    onto_target: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     def stats(self, part: str) -> TickStats | None:
         """Mean, std, p50, p99 and max of ``part`` (ms); None if no ERG tick ran."""
@@ -42,9 +45,11 @@ class BenchResult:
 
 
 class _Timings:
-    def __init__(self) -> None:
+    def __init__(self, reference=None) -> None:
         self.ms: dict[str, list[float]] = {part: [] for part in PARTS}
         self.predictions: list[int] = []
+        self.reference = reference
+        self.onto_target: list[bool] = []
 
     def on_control(self, tick) -> None:
         pass
@@ -53,6 +58,15 @@ class _Timings:
         for part in PARTS:
             self.ms[part].append(step.compute_ms[part])
         self.predictions.append(step.predictions)
+        rho_rep = getattr(step, "rho_rep", None)
+        self.onto_target.append(
+            self.reference is not None
+            and rho_rep is not None
+            and step.step_fraction == 1.0
+            and step.predictions >= 2
+            and not np.any(rho_rep)
+            and np.array_equal(step.q_v, self.reference(t))
+        )
 
 
 def bench_scenario(scenario: Scenario, duration: float | None = None) -> BenchResult:
@@ -60,16 +74,18 @@ def bench_scenario(scenario: Scenario, duration: float | None = None) -> BenchRe
     if not scenario.erg.enabled:
         raise ValueError(f"{scenario.name}: the ERG is disabled, nothing to time")
     episode = build_world(scenario).start()
-    timings = _Timings()
+    timings = _Timings(episode.reference)
     with plant_for(episode) as (plant, _):
         start = time.perf_counter()
         run_episode(episode, plant, observers=(timings,), duration=duration)
         wall = time.perf_counter() - start
         sim_time = plant.t
     ticks = {part: np.array(v) for part, v in timings.ms.items()}
-    return BenchResult(
+    result = BenchResult(
         scenario.name, episode.governor.kernel_name, ticks, np.array(timings.predictions), sim_time, wall
     )
+    result.onto_target = np.array(timings.onto_target, dtype=bool)
+    return result
 
 
 def floor_ms(scenario: Scenario, repeats: int = 300, steps: int = 100) -> np.ndarray | None:

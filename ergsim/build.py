@@ -44,10 +44,6 @@ from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
 from ergsim.robot.body import Body
 from ergsim.robot.perturbation import PlantDescription, perturbed_inertials
 from ergsim.safety import SafetyLayer
-from ergsim.safety.cbf import BarrierFilter, BarrierQP
-from ergsim.safety.nf_only import NavigationFieldOnly
-from ergsim.safety.nominal import NominalMotion
-from ergsim.safety.ssm import SpeedSeparationMonitor, SSMParameters
 from ergsim.scenario import PayloadSpec, PlantSpec, Scenario
 from ergsim.scenario.base import dump
 from ergsim.sim.environment import Environment
@@ -332,6 +328,13 @@ def build_safety_layer(world: World, perceived: tuple[ObstacleConstraint, ...]) 
         return None
     if method == "erg":
         return build_governor(world, perceived)
+    # The alternatives to the ERG are imported by the runs that use them (proxsuite's QP solver
+    # is not part of an ERG run's start-up).
+    from ergsim.safety.cbf import BarrierFilter, BarrierQP
+    from ergsim.safety.nf_only import NavigationFieldOnly
+    from ergsim.safety.nominal import NominalMotion
+    from ergsim.safety.ssm import SpeedSeparationMonitor, SSMParameters
+
     safety = scenario.safety
     rate = scenario.rates.erg
     if method == "nf_only":

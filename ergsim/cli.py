@@ -21,8 +21,6 @@ import click
 
 from ergsim import __version__
 from ergsim.errors import ErgsimError, ParameterError
-from ergsim.expectations import describe, shown_bound, shown_value
-from ergsim.jobs import terminate_as_interrupt
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 DEFAULT_OUTPUT = Path("outputs")
@@ -132,6 +130,8 @@ def _report(result, quiet: bool, show_checks: bool) -> None:
         click.echo(f"  summary: {result.summary_path}")
     if show_checks:
         for row in summary["expectations"]:
+            from ergsim.expectations import describe
+
             click.echo(f"  check {describe(row)}")
 
 
@@ -458,6 +458,8 @@ def replay(directory: Path, jobs: int, output: Path):
 
 
 def _print_replay_table(results: list[dict]) -> int:
+    from ergsim.expectations import shown_bound, shown_value
+
     rows = []
     failed = False
     for done in results:
@@ -598,6 +600,7 @@ def bench(
     )
     markdown.table("scenario", "kernel", "part", "mean (ms)", "std (ms)", "p50 (ms)", "p99 (ms)", "max (ms)")
     loops = []
+    independent = []
     for index, scenario in enumerate(runs[kernels[0]]):
         results = {}
         for k in kernels:
@@ -624,6 +627,12 @@ def bench(
                 f"{'':<36}{ticks} ticks, {result.sim_time:g} s simulated in {result.wall_time:.2f} s "
                 f"({result.sim_time / result.wall_time:.2f}x real time)"
             )
+            onto = int(result.onto_target.sum())
+            click.echo(
+                f"{'':<36}{onto} ticks ({100 * onto / ticks:.0f} %) accepted a full step onto q_r with ρ_rep = 0: "
+                "their acceptance rollout did not depend on the prediction"
+            )
+            independent.append((scenario.name, result.kernel, ticks, onto, f"{100 * onto / ticks:.0f} %"))
         if len(results) == 2 and all(len(r.ticks_ms["total"]) for r in results.values()):
             python, native = results["python"], results["native"]
             for part in ("nf", "prediction", "safeguard", "total"):
@@ -642,6 +651,15 @@ def bench(
     markdown.table("scenario", "kernel", "ERG ticks", "simulated (s)", "wall time (s)", "real-time factor, no log")
     for loop in loops:
         markdown.row(*loop)
+    markdown.table(
+        "scenario",
+        "kernel",
+        "ERG ticks",
+        "full steps onto q_r with ρ_rep = 0 (acceptance rollout independent of Δ)",
+        "share",
+    )
+    for row in independent:
+        markdown.row(*row)
     markdown.write()
 
 
@@ -715,6 +733,8 @@ WHOLE_RUN_SCENARIOS = (
 #: same run, and real-time factors (the scenario's name prefix: the least real-time factor).
 WHOLE_RUN_TARGET_RATIO = 1.3
 WHOLE_RUN_TARGET_RTF = {"exp1": 15.0, "exp6": 8.0}
+#: The same with the ERG at the control rate (1 kHz, the literal update).
+WHOLE_RUN_TARGET_RTF_EVERY_TICK = {"exp1": 3.0}
 
 
 def _bench_whole(
@@ -765,7 +785,8 @@ def _bench_whole(
         "target",
     )
     for run in summary_rows:
-        target_rtf = next((v for k, v in WHOLE_RUN_TARGET_RTF.items() if run.scenario.startswith(k)), None)
+        targets = WHOLE_RUN_TARGET_RTF_EVERY_TICK if run.erg_ticks == run.control_ticks else WHOLE_RUN_TARGET_RTF
+        target_rtf = next((v for k, v in targets.items() if run.scenario.startswith(k)), None)
         rtf = run.sim_time / run.wall
         missed = run.ratio / WHOLE_RUN_TARGET_RATIO
         markdown.row(
@@ -1175,6 +1196,8 @@ def export(log: Path, ros2_dir: Path):
 def entry() -> None:
     """Console entry point: library errors that escape become exit code 2 with their message;
     SIGTERM is handled as Ctrl-C (runs stop at a tick's end with finalised logs, exit 130)."""
+    from ergsim.jobs import terminate_as_interrupt
+
     signal.signal(signal.SIGTERM, terminate_as_interrupt)
     try:
         main()
