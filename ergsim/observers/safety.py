@@ -179,6 +179,9 @@ class SafetyMetrics:
         self.min_mesh_clearance = dict.fromkeys(names, math.inf)
         self.min_perceived_clearance = dict.fromkeys(measure.perceived_obstacles, math.inf)
         self.windows = [_Window(start, stop, names, dt) for start, stop in windows]
+        self._inside: list[_Window] = []  # the windows that hold the current tick
+        self._next_open = self._next_close = -math.inf  # look them up at the first tick
+        self._inside_since = math.inf
         self._reference_data = measure.data.robot.create_data() if self.windows else None  # the body at q_r
         self._reference_k: int | None = None  # the tick of the cached clearance at q_r
         self._reference_value = math.inf
@@ -233,8 +236,15 @@ class SafetyMetrics:
             self.flush()
 
     def _windows(self, tick: ControlTick) -> None:
-        """The windows' metrics of this tick (they follow the ticks in order)."""
-        inside = [window for window in self.windows if window.contains(tick.t)]
+        """The windows' metrics of this tick (they follow the ticks in order). Which windows hold
+        the tick is looked up again only when a window may open or close (time only grows)."""
+        t = tick.t
+        if t >= self._next_open or t > self._next_close or t < self._inside_since:
+            self._inside = [window for window in self.windows if window.contains(t)]
+            self._next_open = min((w.start for w in self.windows if t < w.start), default=math.inf)
+            self._next_close = min((w.stop for w in self._inside), default=math.inf)
+            self._inside_since = t
+        inside = self._inside
         if not inside:
             return
         ee_speed = float(np.linalg.norm(tick.ee_twist[:3]))

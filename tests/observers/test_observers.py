@@ -188,3 +188,55 @@ def test_scene_sampler_and_progress_run_at_their_rates(tmp_path, robot, hand) ->
     assert [m["t"] for m in contents.messages["/scene"]] == [0.0, 0.05, 0.1]
     assert len(contents.messages["/tf"]) == 3
     assert shown == pytest.approx([0.001, 0.051, 0.101])
+
+
+def test_safety_metrics_reduced_in_blocks_are_the_tick_by_tick_figures(robot, hand) -> None:
+    """2500 ticks (over two block boundaries) of random states, the reference moving now and then,
+    Δ = 0 at times and a tick with a NaN speed: every run-wide figure is what taking the ticks one
+    at a time gives (Python's max and min, the norms of each tick's vectors), exactly."""
+    from ergsim.observers.safety import BLOCK_TICKS
+
+    rng = np.random.default_rng(7)
+    wall = WallConstraint("wall", [0.0, 0.0, 1.0], -0.1, 150, 0.01, 0.4)
+    ball = SphereConstraint("ball", hand, 0.1, 150, 0.01, 0.4)
+    measure = Measure(robot, [wall, ball], {"ball": ball})
+    metrics = SafetyMetrics(measure, [], clearance_every=10)
+    data = robot.create_data()
+    expected = {"qr_q": 0.0, "qr_qv": 0.0, "ee": 0.0, "zero_ticks": 0, "zero_speed": 0.0, "static": 0}
+    least, deepest = {"wall": np.inf, "ball": np.inf}, {"wall": 0.0, "ball": 0.0}
+    q_r = Q0.copy()
+    changed_at, reach_t = 0.0, []
+    ticks = 2 * BLOCK_TICKS + 500
+    for k in range(ticks):
+        delta = 0.0 if rng.random() < 0.2 else 1.0
+        if k % 10 == 0:
+            metrics.on_erg(k * DT, step(delta))
+        if rng.random() < 0.01:
+            q_r = Q0 + rng.normal(0.0, 0.3, 7)
+            changed_at = k * DT
+        q = Q0 + rng.normal(0.0, 0.4, 7)
+        speed = np.nan if k == 1234 else float(rng.uniform(0.0, 2.0))
+        current = tick(k, q=q, q_r=q_r, q_v=q_r + rng.normal(0.0, 0.1, 7), ee_speed=speed)
+        metrics.on_control(current)
+        expected["qr_q"] = max(expected["qr_q"], float(np.linalg.norm(current.q_r - current.q)))
+        expected["qr_qv"] = max(expected["qr_qv"], float(np.linalg.norm(current.q_r - current.q_v)))
+        expected["ee"] = max(expected["ee"], float(np.linalg.norm(current.ee_twist[:3])))
+        if metrics.delta <= 0.0:
+            expected["zero_ticks"] += 1
+            expected["zero_speed"] = max(expected["zero_speed"], float(np.linalg.norm(current.ee_twist[:3])))
+        points = data.body_points(q)
+        values = {o.name: float(o.clearance(points)) for o in (wall, ball)}
+        expected["static"] += values["wall"] < 0.0
+        for name, value in values.items():
+            least[name] = min(least[name], value)
+            deepest[name] = max(deepest[name], -value)
+        if k % metrics.reach_every == 0:
+            reach_t.append(k * DT)
+    assert metrics.max_error == {"qr_q": expected["qr_q"], "qr_qv": expected["qr_qv"]}
+    assert metrics.max_ee_speed == expected["ee"]
+    assert metrics.delta_zero_ticks == expected["zero_ticks"] > 0
+    assert metrics.max_speed_when_delta_zero == expected["zero_speed"]
+    assert metrics.static_violation_ticks == expected["static"] > 0
+    assert metrics.min_clearance == least and metrics.obstacle_violation == deepest
+    assert metrics.reference_changed_at == changed_at > 0.0
+    assert metrics.reach_t == reach_t and len(metrics.reach_q) == len(reach_t)
