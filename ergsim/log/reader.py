@@ -263,25 +263,32 @@ def _declared(contents: RunLogContents, topic: str, parts: list[str]) -> list[st
 # -- protobuf messages as dicts ---------------------------------------------------------------------
 
 _TIME_TYPES = frozenset(("google.protobuf.Timestamp", "google.protobuf.Duration"))
-_SCALAR, _MESSAGE, _REPEATED, _REPEATED_MESSAGES, _MAP, _MAP_OF_MESSAGES, _TIME = range(7)
 
 
 class _Plan:
-    """How to turn one protobuf message type into a dict (computed once per type)."""
+    """How to turn one protobuf message type into a dict (computed once per type): its fields by
+    kind, so that each kind is converted in one loop."""
 
     def __init__(self, descriptor: Descriptor) -> None:
         self.time = descriptor.full_name in _TIME_TYPES
-        self.fields: list[tuple[str, int, bool]] = []
+        self.scalars: list[str] = []  # always present (proto3 scalars without presence)
+        self.optional: list[str] = []  # scalars with presence: left out when not set
+        self.repeated: list[str] = []
+        self.messages: list[str] = []  # left out when not set
+        self.repeated_messages: list[str] = []
+        self.maps: list[str] = []
+        self.maps_of_messages: list[str] = []
         for item in descriptor.fields:
             entry = item.message_type
             if entry is not None and entry.GetOptions().map_entry:
-                kind = _MAP_OF_MESSAGES if entry.fields_by_name["value"].message_type is not None else _MAP
+                value = entry.fields_by_name["value"].message_type
+                (self.maps_of_messages if value is not None else self.maps).append(item.name)
             elif item.is_repeated:
-                kind = _REPEATED_MESSAGES if entry is not None else _REPEATED
+                (self.repeated_messages if entry is not None else self.repeated).append(item.name)
+            elif entry is not None:
+                self.messages.append(item.name)
             else:
-                kind = _MESSAGE if entry is not None else _SCALAR
-            presence = kind in (_SCALAR, _MESSAGE) and item.has_presence
-            self.fields.append((item.name, kind, presence))
+                (self.optional if item.has_presence else self.scalars).append(item.name)
 
 
 _PLANS: dict[Descriptor, _Plan] = {}
@@ -297,23 +304,22 @@ def as_dict(message: Any) -> dict[str, Any]:
         plan = _PLANS[descriptor] = _Plan(descriptor)
     if plan.time:
         return {"sec": message.seconds, "nsec": message.nanos}
-    out: dict[str, Any] = {}
-    for name, kind, presence in plan.fields:
-        if presence and not message.HasField(name):
-            continue
-        value = getattr(message, name)
-        if kind == _SCALAR:
-            out[name] = value
-        elif kind == _REPEATED:
-            out[name] = list(value)
-        elif kind == _MESSAGE:
-            out[name] = as_dict(value)
-        elif kind == _REPEATED_MESSAGES:
-            out[name] = [as_dict(v) for v in value]
-        elif kind == _MAP:
-            out[name] = dict(value)
-        else:
-            out[name] = {k: as_dict(v) for k, v in value.items()}
+    out: dict[str, Any] = {name: getattr(message, name) for name in plan.scalars}
+    for name in plan.repeated:
+        out[name] = list(getattr(message, name))
+    has = message.HasField
+    for name in plan.optional:
+        if has(name):
+            out[name] = getattr(message, name)
+    for name in plan.messages:
+        if has(name):
+            out[name] = as_dict(getattr(message, name))
+    for name in plan.repeated_messages:
+        out[name] = [as_dict(v) for v in getattr(message, name)]
+    for name in plan.maps:
+        out[name] = dict(getattr(message, name))
+    for name in plan.maps_of_messages:
+        out[name] = {k: as_dict(v) for k, v in getattr(message, name).items()}
     return out
 
 
