@@ -67,17 +67,14 @@ TRUTH_BLOCK_TICKS = 1000
 
 class _TruthBlock:
     """Every body part's true geometry over the control ticks ``first`` … ``first + count − 1``
-    (times ``ticks · dt``), computed at once: per part, its points per tick (m) and whether its
-    markers were all seen (or held) then."""
+    (``times``: ``ticks · dt``), computed at once: per part, its obstacle's ``move``, the points
+    to move it to at each tick (m) and whether its markers were all seen (or held) then."""
 
-    def __init__(self, first: int, times: np.ndarray, points: list[tuple[np.ndarray, ...]], valid: list[np.ndarray]):
+    def __init__(self, first: int, times: np.ndarray, moves: list[tuple]):
         self.first = first
-        self.times = times
-        self.points = points
-        self.valid = valid
-
-    def covers(self, k: int) -> bool:
-        return self.first <= k < self.first + self.times.shape[0]
+        self.count = times.shape[0]
+        self.times = times.tolist()
+        self.moves = moves
 
 
 class Person:
@@ -121,19 +118,17 @@ class Person:
         as :meth:`update_truth` does, from the precomputed block of ticks (the next one when ``k``
         leaves it). The ticks come in order, as the loop runs them (a ValueError otherwise)."""
         block = self._block
-        if block is None or not block.covers(k):
-            if block is not None and k != block.first + block.times.shape[0]:
-                raise ValueError(f"{self.name}: tick {k} does not follow tick {block.first + block.times.shape[0] - 1}")
+        j = -1 if block is None else k - block.first
+        if not 0 <= j < (0 if block is None else block.count):
+            if block is not None and j != block.count:
+                raise ValueError(f"{self.name}: tick {k} does not follow tick {block.first + block.count - 1}")
             block = self._block = self._truth_block(k, dt)
-        j = k - block.first
+            j = 0
         if block.times[j] != t:
             raise ValueError(f"{self.name}: tick {k} is at {block.times[j]!r} s, not {t!r} s")
-        for obstacle, part, points, valid in zip(self.true, self.parts, block.points, block.valid, strict=True):
+        for move, rows, valid in block.moves:
             if valid[j]:
-                if part.kind == "sphere":
-                    obstacle.move(points[0][j], checked=True)
-                else:
-                    obstacle.move(points[0][j], points[1][j], checked=True)
+                move(*rows[j], checked=True)
 
     def _truth_block(self, first: int, dt: float, count: int = TRUTH_BLOCK_TICKS) -> _TruthBlock:
         """The parts' geometry over ticks ``first`` … ``first + count − 1``, the markers held at
@@ -147,14 +142,14 @@ class Person:
         last_seen = now[np.maximum(latest, 0), np.arange(now.shape[1])]
         held = np.where((latest >= 0)[:, :, None], last_seen, self._last_truth)
         self._last_truth = held[-1].copy()
-        points, valid = [], []
-        for part in self.parts:
+        moves = []
+        for part, obstacle in zip(self.parts, self.true, strict=True):
             columns = [held[:, self._columns[marker]] for marker in part_markers(part)]
             finite = np.all([np.isfinite(c).all(axis=1) for c in columns], axis=0)
             if part.kind == "sphere":
-                points.append((columns[0].copy(),))
+                points = (columns[0].copy(),)  # the sphere's centre
             elif isinstance(part, UpperArmPart):
-                points.append((columns[0].copy(), columns[1].copy()))
+                points = (columns[0].copy(), columns[1].copy())  # the cylinder's axis
             else:
                 elbow, forearm = columns
                 along = forearm - elbow
@@ -163,9 +158,9 @@ class Person:
                     wrist = forearm + (part.wrist_shift / length)[:, None] * along
                 coincident = length < COINCIDENT
                 wrist[coincident] = forearm[coincident]
-                points.append((elbow.copy(), wrist))
-            valid.append(finite)
-        return _TruthBlock(first, times, points, valid)
+                points = (elbow.copy(), wrist)
+            moves.append((obstacle.move, list(zip(*points, strict=True)), finite.tolist()))
+        return _TruthBlock(first, times, moves)
 
     def perceive(self, t: float, events: list[EnvironmentEvent]) -> None:
         """Take a perception sample at ``t`` and move the perceived obstacles."""
