@@ -22,6 +22,7 @@ import dataclasses
 import json
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,19 +37,17 @@ from ergsim.erg.constraints import (
     ObstacleConstraint,
     TerminalClearanceConstraint,
     TerminalEnergyConstraint,
+    TerminalJointRangeConstraint,
+    TerminalSpeedConstraint,
     TorqueConstraint,
 )
+from ergsim.erg.constraints.terminal_limits import LinearisedTail
 from ergsim.erg.native import NativeGovernor, kernel_governor
 from ergsim.obstacles import KINDS
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
 from ergsim.robot.body import Body
 from ergsim.robot.perturbation import PlantDescription, perturbed_inertials
 from ergsim.safety import SafetyLayer
-from ergsim.safety.cbf import BarrierFilter, BarrierQP
-from ergsim.safety.cbf_torque import TorqueBarrierFilter, TorqueBarrierParameters
-from ergsim.safety.nf_only import NavigationFieldOnly
-from ergsim.safety.nominal import NominalMotion
-from ergsim.safety.ssm import SpeedSeparationMonitor, SSMParameters
 from ergsim.scenario import PayloadSpec, PlantSpec, Scenario
 from ergsim.scenario.base import dump
 from ergsim.sim.environment import Environment
@@ -59,6 +58,9 @@ from ergsim.sim.plant import PyBulletPlant
 from ergsim.sim.reference import StepReference
 from ergsim.sim.sensing import Sensing
 from ergsim.sim.torque_interface import TorqueInterface
+
+if TYPE_CHECKING:
+    from ergsim.safety.cbf_torque import TorqueBarrierFilter
 
 #: Streams of the plant's seeded randomness (one generator each, from the plant's seed).
 INERTIALS_STREAM, PACKETS_STREAM, SENSING_STREAM = 1, 2, 3
@@ -113,6 +115,7 @@ class World:
                 scenario.robot.q0,
                 perception_every=self.perception_every,
                 seed=scenario.seed,
+                control_period=self.control_period,
             )
         reference: Callable[[float], np.ndarray]
         if scenario.reference.pose is not None:
@@ -275,12 +278,38 @@ def build_static_obstacles(scenario: Scenario, body: Body) -> tuple[ObstacleCons
     return tuple(kind.build(spec, body) for kind in KINDS.values() for spec in getattr(obstacles, kind.group, ()))
 
 
+def erg_limits(scenario: Scenario, limits: PandaLimits) -> PandaLimits:
+    """The limits the ERG keeps: Franka's, tightened by each term's ``margin`` (a fraction of the
+    torque and speed limits; rad inside each end of the joint range) for a plant that is not the
+    model (docs/terminal-limits.md). The plant's reflexes keep Franka's own."""
+    erg = scenario.erg
+    if not erg.enabled:
+        return limits
+
+    def kept(name: str) -> float:
+        term = getattr(erg, name)
+        return 1.0 - term.margin if term.enabled and term.margin else 1.0
+
+    inside = erg.joint_position.margin if erg.joint_position.enabled and erg.joint_position.margin else 0.0
+    return dataclasses.replace(
+        limits,
+        tau_max=limits.tau_max * kept("torque"),
+        q_min=limits.q_min + inside,
+        q_max=limits.q_max - inside,
+        dq_max=limits.dq_max * kept("joint_velocity"),
+        ee_linear_speed_max=limits.ee_linear_speed_max * kept("ee_velocity"),
+        ee_angular_speed_max=limits.ee_angular_speed_max * kept("ee_velocity"),
+    )
+
+
 def build_limit_constraints(scenario: Scenario, limits: PandaLimits) -> list[Constraint]:
-    """The ERG's input and state constraints whose ``enabled`` is true (Sec. III-B 1-3, eq. 41)."""
+    """The ERG's input and state constraints whose ``enabled`` is true (Sec. III-B 1-3, eq. 41),
+    on the limits it keeps (:func:`erg_limits`)."""
     erg = scenario.erg
     built: list[Constraint] = []
     if not erg.enabled:
         return built
+    limits = erg_limits(scenario, limits)
     if erg.torque.enabled:
         built.append(TorqueConstraint(limits.tau_max, erg.torque.kappa))
     if erg.joint_position.enabled:
@@ -306,6 +335,32 @@ def build_terminal_clearance(world: World) -> list[Constraint]:
     return [TerminalClearanceConstraint(world.robot, scenario.robot.kp, in_dsm, scenario.erg.terminal_clearance_kappa)]
 
 
+def build_terminal_limits(world: World) -> list[Constraint]:
+    """The terminal sets of the robot's own limits among ``erg.terminal``: Γ_q (``joint_range``)
+    and the linearised tail's speed bounds (``speed``), :mod:`ergsim.erg.constraints.terminal_limits`."""
+    scenario = world.scenario
+    erg, limits = scenario.erg, erg_limits(scenario, world.limits)
+    built: list[Constraint] = []
+    if "joint_range" in erg.terminal and erg.joint_position.enabled:  # it extends that term past the horizon
+        kappa = erg.terminal_joint_range.kappa
+        built.append(TerminalJointRangeConstraint(limits.q_min, limits.q_max, scenario.robot.kp, kappa))
+    joints, end_effector = erg.joint_velocity.enabled, erg.ee_velocity.enabled
+    if "speed" in erg.terminal and (joints or end_effector):  # it extends those terms past the horizon
+        tail = LinearisedTail(world.robot, scenario.robot.kp, scenario.robot.kd)
+        built.append(
+            TerminalSpeedConstraint(
+                tail,
+                limits.dq_max,
+                limits.ee_linear_speed_max,
+                limits.ee_angular_speed_max,
+                erg.terminal_speed.kappa,
+                joints=joints,
+                end_effector=end_effector,
+            )
+        )
+    return built
+
+
 def build_governor(world: World, perceived: tuple[ObstacleConstraint, ...]) -> Governor | NativeGovernor:
     """The scenario's ERG over the world's constraints and a run's perceived obstacles, computed by
     the kernel of ``erg.kernel`` (:mod:`ergsim.erg.native`; a ParameterError if ``native`` cannot run)."""
@@ -315,7 +370,13 @@ def build_governor(world: World, perceived: tuple[ObstacleConstraint, ...]) -> G
         world.robot,
         scenario.robot.kp,
         scenario.robot.kd,
-        [*world.limit_constraints, *build_terminal_clearance(world), *world.static_obstacles, *perceived],
+        [
+            *world.limit_constraints,
+            *build_terminal_clearance(world),
+            *build_terminal_limits(world),
+            *world.static_obstacles,
+            *perceived,
+        ],
         eta=erg.eta,
         rate=scenario.rates.erg,
         prediction_dt=erg.prediction.dt,
@@ -337,6 +398,13 @@ def build_safety_layer(world: World, perceived: tuple[ObstacleConstraint, ...]) 
         return None
     if method == "erg":
         return build_governor(world, perceived)
+    # The alternatives to the ERG are imported by the runs that use them (proxsuite's QP solver
+    # is not part of an ERG run's start-up).
+    from ergsim.safety.cbf import BarrierFilter, BarrierQP
+    from ergsim.safety.nf_only import NavigationFieldOnly
+    from ergsim.safety.nominal import NominalMotion
+    from ergsim.safety.ssm import SpeedSeparationMonitor, SSMParameters
+
     safety = scenario.safety
     rate = scenario.rates.erg
     if method == "nf_only":
@@ -361,6 +429,8 @@ def build_torque_filter(world: World, perceived: tuple[ObstacleConstraint, ...])
     scenario = world.scenario
     if scenario.safety_method != "cbf_torque":
         return None
+    from ergsim.safety.cbf_torque import TorqueBarrierFilter, TorqueBarrierParameters
+
     spec = scenario.safety.cbf_torque
     parameters = TorqueBarrierParameters(**dataclasses.asdict(spec))
     obstacles = (*world.static_obstacles, *perceived)

@@ -21,8 +21,6 @@ import click
 
 from ergsim import __version__
 from ergsim.errors import ErgsimError, ParameterError
-from ergsim.expectations import describe, shown_bound, shown_value
-from ergsim.jobs import terminate_as_interrupt
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 DEFAULT_OUTPUT = Path("outputs")
@@ -31,6 +29,15 @@ DEFAULT_OUTPUT = Path("outputs")
 def _fail(message: str, code: int = EXIT_BAD_INPUT) -> None:
     click.echo(f"error: {message}", err=True)
     sys.exit(code)
+
+
+def _bad_input(error) -> None:
+    """Print a ScenarioError's problems (a screenful) and exit 2."""
+    from ergsim.scenario.errors import report_lines
+
+    for line in report_lines(error.problems, getattr(error, "warnings", ())):
+        click.echo(line, err=True)
+    sys.exit(EXIT_BAD_INPUT)
 
 
 def _load(paths: Sequence[Path], overrides: Sequence[str] = (), quiet: bool = False) -> list:
@@ -126,12 +133,21 @@ def _report(result, quiet: bool, show_checks: bool) -> None:
         if summary["reflexes"]:
             kinds = sorted({r["kind"] for r in summary["reflexes"]})
             click.echo(f"  reflexes: {len(summary['reflexes'])} ({', '.join(kinds)})")
+            causes: dict[str, list] = {}  # each distinct cause once, with the reflexes it explains
+            for reflex in summary["reflexes"]:
+                causes.setdefault(reflex.get("cause") or "unknown", []).append(reflex)
+            for cause, reflexes in causes.items():
+                first = reflexes[0]
+                more = f" (and {len(reflexes) - 1} more)" if len(reflexes) > 1 else ""
+                click.echo(f"    {first['kind']} at t={first['t']:.3f} s{more}: {cause}")
         if "error" in summary:
             click.echo(f"  error: {summary['error']}")
         click.echo(f"  log: {result.log}")
         click.echo(f"  summary: {result.summary_path}")
     if show_checks:
         for row in summary["expectations"]:
+            from ergsim.expectations import describe
+
             click.echo(f"  check {describe(row)}")
 
 
@@ -458,6 +474,8 @@ def replay(directory: Path, jobs: int, output: Path):
 
 
 def _print_replay_table(results: list[dict]) -> int:
+    from ergsim.expectations import shown_bound, shown_value
+
     rows = []
     failed = False
     for done in results:
@@ -520,12 +538,24 @@ def _print_replay_table(results: list[dict]) -> int:
     "a run of the scenario (default Exp. 6; --duration: simulated s, default 3).",
 )
 @click.option(
+    "--whole",
+    is_flag=True,
+    help="Instead: whole runs as `ergsim run` makes them (log written, each in a fresh process), wall time "
+    "per part (start-up, ERG, physics, plant wrapper, controller, environment, recorder, log, loop, finalise) "
+    "and the floor of the same run (its ERG ticks + its PyBullet calls), medians of --repeats runs "
+    "(default Exp. 1 and Exp. 6 with both body models; --duration: simulated s, default the scenario's).",
+)
+@click.option("--repeats", type=click.IntRange(min=1), default=3, show_default=True, help="--whole: runs per scenario.")
+@click.option(
     "--markdown",
     "markdown_file",
     type=click.Path(path_type=Path, dir_okay=False),
     help="Also write the tables as Markdown to this file (replaced), headed by the command, the machine "
     "(CPU, cores, load average) and the git commit.",
 )
+@click.option("--whole-run-child", "child_report", type=click.Path(path_type=Path), hidden=True)
+@click.option("--spawned-at", type=float, hidden=True)
+@click.option("--output", "child_output", type=click.Path(path_type=Path), hidden=True)
 def bench(
     scenarios: tuple[Path, ...],
     duration: float | None,
@@ -534,7 +564,12 @@ def bench(
     methods: str | None,
     sweep_cases: int | None,
     log_costs: bool,
+    whole: bool,
+    repeats: int,
     markdown_file: Path | None,
+    child_report: Path | None,
+    spawned_at: float | None,
+    child_output: Path | None,
 ):
     """Safety-layer tick time per scenario (mean, std, p50, p99, max in ms), like the paper's Fig. 14.
 
@@ -556,8 +591,24 @@ def bench(
       ergsim bench --sweep 8
       ergsim bench --kernel both --markdown outputs/bench.md
       ergsim bench --log
+      ergsim bench --whole scenarios/exp6_human_follow_reference.yaml --duration 10
     """
+    if child_report is not None:  # one timed run of --whole, in its own process
+        import json
+        import time
+
+        started = time.time()  # the interpreter and this module's imports are done
+        (scenario,) = _load(scenarios, overrides, quiet=True)
+        loaded = time.time()
+        from ergsim.bench import whole_run_child
+
+        marks = {"spawned": spawned_at, "command": started, "loaded": loaded}
+        whole_run_child(scenario, marks, str(child_output), lambda data: child_report.write_text(json.dumps(data)))
+        return None
     markdown = _BenchMarkdown(markdown_file)
+    if whole:
+        _bench_whole(scenarios, overrides, duration, repeats, markdown)
+        return markdown.write()
     if sweep_cases is not None:
         _bench_sweeps(sweep_cases, duration or 1.0, markdown)
         return markdown.write()
@@ -592,12 +643,13 @@ def bench(
     )
     markdown.table("scenario", "layer", "part", "mean (ms)", "std (ms)", "p50 (ms)", "p99 (ms)", "max (ms)")
     loops: list[tuple] = []
+    independent: list[tuple] = []
     for _, _, runs in plan:
         scenario = runs[kernels[0]]
         if scenario.safety_method == "none":
             continue
         chosen = kernels if scenario.safety_method == "erg" else kernels[:1]
-        _bench_layer(scenario, runs, chosen, duration, markdown, loops)
+        _bench_layer(scenario, runs, chosen, duration, markdown, loops, independent)
         floor = floor_ms(scenario)
         if floor is not None:
             stats = TickStats.of(floor)
@@ -611,12 +663,24 @@ def bench(
     )
     for loop in loops:
         markdown.row(*loop)
+    markdown.table(
+        "scenario",
+        "kernel",
+        "ERG ticks",
+        "full steps onto q_r with ρ_rep = 0 (acceptance rollout independent of Δ)",
+        "share",
+    )
+    for row in independent:
+        markdown.row(*row)
     markdown.write()
 
 
-def _bench_layer(scenario, runs: dict, kernels: list[str], duration: float | None, markdown, loops: list) -> None:
+def _bench_layer(
+    scenario, runs: dict, kernels: list[str], duration: float | None, markdown, loops: list, independent: list
+) -> None:
     """The lines of one scenario and layer (both kernels and their ratio for the ERG's ``both``),
-    printed and added to ``markdown``; each run's loop figures appended to ``loops``."""
+    printed and added to ``markdown``; each run's loop figures appended to ``loops``, and for the
+    ERG its full steps onto q_r (acceptance rollouts independent of Δ) to ``independent``."""
     from ergsim.bench import PARTS, bench_scenario
 
     results = {}
@@ -648,6 +712,13 @@ def _bench_layer(scenario, runs: dict, kernels: list[str], duration: float | Non
             f"{result.sim_time:g} s simulated in {result.wall_time:.2f} s "
             f"({result.sim_time / result.wall_time:.2f}x real time)"
         )
+        if result.method == "erg":
+            onto = int(result.onto_target.sum())
+            click.echo(
+                f"{'':<40}{onto} ticks ({100 * onto / ticks:.0f} %) accepted a full step onto q_r with ρ_rep = 0: "
+                "their acceptance rollout did not depend on the prediction"
+            )
+            independent.append((scenario.name, result.kernel, ticks, onto, f"{100 * onto / ticks:.0f} %"))
     if len(results) == 2 and all(len(r.ticks_ms["total"]) for r in results.values()):
         python, native = results["python"], results["native"]
         for part in ("nf", "prediction", "safeguard", "total"):
@@ -715,6 +786,90 @@ def _measured_on(load_at_start: str, load_at_end: str) -> list[str]:
         f"load average (1, 5, 15 min) {load_at_start} at the start, {load_at_end} at the end; commit {commit}; "
         f"ergsim {__version__}, Python {platform.python_version()}.",
     ]
+
+
+#: ``ergsim bench --whole``'s scenarios by default: Exp. 1 and Exp. 6 with both body models.
+WHOLE_RUN_SCENARIOS = (
+    "scenarios/exp1_obstacle_free.yaml",
+    "scenarios/exp6_human_follow_reference.yaml",
+    "scenarios/exp6_human_follow_reference_capsules.yaml",
+)
+#: The targets of issue 23 for whole runs with the log written: wall time over the floor of the
+#: same run, and real-time factors (the scenario's name prefix: the least real-time factor).
+WHOLE_RUN_TARGET_RATIO = 1.3
+WHOLE_RUN_TARGET_RTF = {"exp1": 15.0, "exp6": 8.0}
+#: The same with the ERG at the control rate (1 kHz, the literal update).
+WHOLE_RUN_TARGET_RTF_EVERY_TICK = {"exp1": 3.0}
+
+
+def _bench_whole(
+    scenarios: tuple[Path, ...], overrides: tuple[str, ...], duration: float | None, repeats: int, markdown
+) -> None:
+    from ergsim.bench import WHOLE_RUN_PARTS, bench_whole_run
+
+    paths = list(scenarios) or [Path(p) for p in WHOLE_RUN_SCENARIOS]
+    extra = (*overrides, f"duration={duration:g}") if duration is not None else overrides
+    _load(paths, extra, quiet=True)  # bad input stops here, before any run
+    load = _load_average()
+    click.echo(_measured_on(load, load)[-1])
+    click.echo(f"whole runs as `ergsim run` makes them (log written), medians of {repeats} runs each, s")
+    summary_rows = []
+    for path in paths:
+        run = bench_whole_run(path, extra, repeats)
+        ticks = max(run.control_ticks, 1)
+        click.echo(
+            f"{run.scenario} ({run.sim_time:g} s simulated, {run.control_ticks} control ticks, "
+            f"{run.erg_ticks} ERG ticks, kernel {run.kernel}):"
+        )
+        click.echo(f"  {'part':<16}{'s':>8}{'µs/tick':>10}{'share':>8}")
+        markdown.table(f"{run.scenario}: part", "s", "µs per control tick", "share of the wall time")
+        for part in WHOLE_RUN_PARTS:
+            seconds = run.parts[part]
+            share = f"{100 * seconds / run.wall:.0f} %"
+            click.echo(f"  {part:<16}{seconds:8.3f}{1e6 * seconds / ticks:10.1f}{share:>8}")
+            markdown.row(part, f"{seconds:.3f}", f"{1e6 * seconds / ticks:.1f}", share)
+        click.echo(
+            f"  wall {run.wall:.2f} s (loop {run.loop_wall:.2f} s), floor {run.floor:.3f} s (ERG + physics): "
+            f"run / floor {run.ratio:.2f} (loop / floor {run.loop_ratio:.2f}); "
+            f"{run.sim_time / run.wall:.2f}x real time ({run.sim_time / run.loop_wall:.2f}x for the loop)"
+        )
+        click.echo("  start-up: " + ", ".join(f"{stage} {seconds:.3f} s" for stage, seconds in run.startup.items()))
+        markdown.row("**wall (start to exit)**", f"{run.wall:.3f}", f"{1e6 * run.wall / ticks:.1f}", "100 %")
+        for stage, seconds in run.startup.items():
+            markdown.row(f"start-up: {stage}", f"{seconds:.3f}", "", "")
+        markdown.row("**floor (ERG + physics)**", f"{run.floor:.3f}", f"{1e6 * run.floor / ticks:.1f}", "")
+        summary_rows.append(run)
+    markdown.table(
+        "scenario",
+        "simulated (s)",
+        "wall (s)",
+        "floor (s)",
+        "run / floor",
+        f"target ≤ {WHOLE_RUN_TARGET_RATIO}",
+        "real-time factor",
+        "target",
+    )
+    for run in summary_rows:
+        targets = WHOLE_RUN_TARGET_RTF_EVERY_TICK if run.erg_ticks == run.control_ticks else WHOLE_RUN_TARGET_RTF
+        target_rtf = next((v for k, v in targets.items() if run.scenario.startswith(k)), None)
+        rtf = run.sim_time / run.wall
+        missed = run.ratio / WHOLE_RUN_TARGET_RATIO
+        markdown.row(
+            run.scenario,
+            f"{run.sim_time:g}",
+            f"{run.wall:.2f}",
+            f"{run.floor:.3f}",
+            f"{run.ratio:.2f}",
+            "met" if missed <= 1 else f"missed, {missed:.1f}x over",
+            f"{rtf:.2f}",
+            ""
+            if target_rtf is None
+            else (
+                f"≥ {target_rtf:g}: met"
+                if rtf >= target_rtf
+                else f"≥ {target_rtf:g}: missed, {target_rtf / rtf:.1f}x short"
+            ),
+        )
 
 
 def _bench_log(scenarios: tuple[Path, ...], overrides: tuple[str, ...], duration: float, markdown) -> None:
@@ -801,11 +956,41 @@ def _bench_sweeps(cases: int, duration: float, markdown: _BenchMarkdown) -> None
 @click.option("-n", "--scenes", type=click.IntRange(min=1), default=20, show_default=True, help="Random scenes.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the first scene.")
 @click.option(
+    "--kind",
+    type=click.Choice(["static", "limits"]),
+    default="static",
+    show_default=True,
+    help="static: random obstacles across the path; limits: no obstacle, references at and beyond the joint "
+    "range and long fast moves with random payloads and gains (are Franka's limits ever exceeded?).",
+)
+@click.option(
     "--terminal",
     type=click.Choice(["both", "default", "paper"]),
     default="both",
     show_default=True,
-    help="Terminal sets: default = [energy, clearance], paper = [energy], both = compare them.",
+    help="Terminal sets: default = [energy, clearance, joint_range, speed], paper = [energy], both = compare them.",
+)
+@click.option(
+    "--plant",
+    type=click.Choice(["ideal", "identified", "both"]),
+    default="ideal",
+    show_default=True,
+    help="--kind limits: the plant (ideal: the model; identified: plant.preset panda_identified).",
+)
+@click.option(
+    "--include",
+    "includes",
+    multiple=True,
+    type=click.Path(path_type=Path, dir_okay=False, exists=True),
+    help="--kind limits: merge this configuration file into every scene (repeatable), e.g. "
+    "configs/tightening_identified.yaml.",
+)
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="--kind limits: override a key of every scene (repeatable), e.g. erg.joint_velocity.margin=0.1.",
 )
 @click.option(
     "--model",
@@ -836,7 +1021,11 @@ def _bench_sweeps(cases: int, duration: float, markdown: _BenchMarkdown) -> None
 def campaign(
     scenes: int,
     seed: int,
+    kind: str,
     terminal: str,
+    plant: str,
+    includes: tuple[Path, ...],
+    overrides: tuple[str, ...],
     model: str,
     jobs: int,
     executor: str,
@@ -847,20 +1036,29 @@ def campaign(
     force: bool,
     resume: bool,
 ):
-    """Randomized static-obstacle scenes: are walls, spheres, cylinders and boxes ever violated?
+    """Randomized scenes: are obstacles (--kind static) or Franka's limits (--kind limits) ever violated?
 
-    Each scene (from its seed alone) puts 1-3 obstacles across the joint-space path between
+    A static scene (from its seed alone) puts 1-3 obstacles across the joint-space path between
     two random configurations, with a random influence margin (0.03-0.4 m) and ERG rate
     (100 Hz or 1 kHz), and runs it with the paper's terminal set [energy] and/or ergsim's
-    default [energy, clearance], with the paper's segment model of the arm and/or ergsim's
-    capsules. A sweep (as ergsim sweep): one row per run (rows.jsonl, rows.parquet) and a table;
+    default, with the paper's segment model of the arm and/or ergsim's capsules; the campaign
     exits 1 if a run with the default terminal set violates an obstacle by more than 0.5 mm in
     its own model, if the link meshes of a capsule run do, or if a run fails.
+
+    A limits scene has no obstacle: a reference at, inside or beyond one joint's range, or a long
+    fast move across the workspace, with a random payload (0-3 kg), PD gains and ERG rate, on the
+    ideal and/or the identified plant; the campaign exits 1 if a run with the default terminal
+    set exceeds a limit (torque 1e-3 Nm, joint range 1e-4 rad, speeds 1e-4 rad/s and m/s), trips
+    a reflex or fails.
+
+    Either is a sweep (as ergsim sweep): one row per run (rows.jsonl, rows.parquet) and a table.
 
     \b
     Examples:
       ergsim campaign -n 20 -j 2
       ergsim campaign -n 500 -j 2 --resume           # continue an interrupted campaign
+      ergsim campaign --kind limits -n 500 -j 2
+      ergsim campaign --kind limits -n 200 --plant identified --terminal default
       ergsim campaign -n 500 --executor ray --address auto
       ergsim campaign --case 17 --terminal paper     # re-run one case with logs to plot
     """
@@ -873,8 +1071,19 @@ def campaign(
 
     terminals = ["paper", "default"] if terminal == "both" else [terminal]
     models = ["segments", "capsules"] if model == "both" else [model]
+    plants = ["ideal", "identified"] if plant == "both" else [plant]
     if address is not None and executor != "ray":
         _fail("--address is for --executor ray")
+    if kind == "limits":
+        options = RunOptions(logs="none", version=ergsim.__version__)
+        run = SweepRun(executor, jobs, address, resume)
+        configs = tuple(str(path.resolve()) for path in includes)
+        _limits_campaign(
+            scenes, seed, terminals, plants, configs, overrides, output, case_seed, options, run, quiet, force, resume
+        )
+        return
+    if overrides or includes:
+        _fail("--set and --include are for --kind limits")
     if case_seed is not None:
         try:
             prepare_output(output, "campaign", force)
@@ -909,6 +1118,139 @@ def campaign(
     sys.exit(EXIT_FAILED if problems else EXIT_OK)
 
 
+def _limits_campaign(
+    scenes: int,
+    seed: int,
+    terminals: list[str],
+    plants: list[str],
+    includes: tuple[str, ...],
+    overrides: tuple[str, ...],
+    output: Path,
+    case_seed: int | None,
+    options,
+    run,
+    quiet: bool,
+    force: bool,
+    resume: bool,
+) -> None:
+    """``ergsim campaign --kind limits``: the limits scenes as a sweep, their table and verdict."""
+    import ergsim
+    from ergsim import limits_campaign as limits
+    from ergsim.outputs import OutputError, prepare_output
+    from ergsim.scenario import ScenarioError
+    from ergsim.sweep.command import execute, prepare_folder
+
+    if case_seed is not None:
+        try:
+            prepare_output(output, "campaign", force)
+        except OutputError as error:
+            _fail(str(error))
+        _limits_case(case_seed, terminals, plants, includes, overrides, output)
+        return
+    seeds = list(range(seed, seed + scenes))
+    try:  # every scene validated before anything is written
+        cases = limits.sweep_cases(seeds, terminals, plants, overrides, includes)
+    except ScenarioError as error:
+        _bad_input(error)
+    prepare_folder(output, "campaign", resume, force)
+    title = f"limits campaign: {scenes} scene(s) x {len(terminals)} terminal set(s) x {len(plants)} plant(s)"
+    manifest = {
+        "name": "campaign",
+        "description": f"limits campaign: {scenes} random scenes from seed {seed}",
+        "kind": "limits",
+        "scenes": scenes,
+        "first_seed": seed,
+        "includes": list(includes),
+        "overrides": list(overrides),
+        "ergsim": ergsim.__version__,
+        "axes": ["shape", "terminal", "plant", "erg_rate", "gain_scale", "payload_mass", "seed"],
+        "metrics": [f"max_violation.{limit}" for limit in limits.LIMIT_TOLERANCES] + ["time_to_reach_s"],
+    }
+    results = execute(cases, options, output, run, title=title, manifest=manifest, quiet=quiet, derive=limits.derive)
+    text = _limits_campaign_table(limits.table(results), scenes, seed, results, terminals, plants)
+    (output / "table.md").write_text(text + "\n")
+    click.echo(text)
+    problems = limits.failures(results)
+    for problem in problems:
+        click.echo(problem, err=True)
+    sys.exit(EXIT_FAILED if problems else EXIT_OK)
+
+
+def _limits_campaign_table(
+    rows: list[dict], scenes: int, seed: int, results: list[dict], terminals: list[str], plants: list[str]
+) -> str:
+    from ergsim import campaign as campaigns
+    from ergsim import limits_campaign as limits
+
+    units = {"torque": "Nm", "joint_position": "rad", "joint_velocity": "rad/s", "ee_linear_velocity": "m/s"}
+    names = list(limits.LIMIT_TOLERANCES)
+    header = (
+        "| plant | terminal set | runs | "
+        + " | ".join(
+            f"{name} > {limits.LIMIT_TOLERANCES[name]:g} (runs, worst {units.get(name, 'rad/s')})" for name in names
+        )
+        + " | runs with reflexes (reflexes) | reached | time to reach, median / p90 (s) | failed |"
+    )
+    lines = [f"Limits campaign: {scenes} scenes from seed {seed}.", "", header, "|" + " --- |" * (len(names) + 7)]
+    for row in rows:
+        cells = " | ".join(f"{row[f'{name}_runs']} ({row[f'{name}_worst']:.4g})" for name in names)
+        lines.append(
+            f"| {row['plant']} | {row['sets']} | {row['runs']} | {cells} | {row['reflex_runs']} ({row['reflexes']}) "
+            f"| {row['reached']} | {row['median_time_to_reach_s']:.2f} / {row['p90_time_to_reach_s']:.2f} "
+            f"| {row['failed']} |"
+        )
+    if len(terminals) == 2:
+        for plant in plants:
+            pair = campaigns.paired_time_cost(results, group=("plant", plant))
+            if pair["scenes"]:
+                lines += [
+                    "",
+                    f"Same scenes ({plant} plant), ergsim's default set against [energy]: of {pair['scenes']} scenes "
+                    f"both reached {pair['both_reached']}, taking a median {pair['median_extra_time_s']:+.2f} s longer "
+                    f"(90th percentile {pair['p90_extra_time_s']:+.2f} s; "
+                    f"median ratio {pair['median_time_ratio']:.2f}); "
+                    f"{pair['only_default_reached']} reached only with the default set, "
+                    f"{pair['only_paper_reached']} only with the paper's.",
+                ]
+    return "\n".join(lines)
+
+
+def _limits_case(
+    case_seed: int,
+    terminals: list[str],
+    plants: list[str],
+    includes: tuple[str, ...],
+    overrides: tuple[str, ...],
+    output: Path,
+) -> None:
+    """Write one limits case's scenario files and run them with logs, so they can be plotted."""
+    import yaml as yaml_module
+
+    from ergsim import limits_campaign as limits
+    from ergsim.outputs import OutputError
+    from ergsim.run import run_scenario
+    from ergsim.scenario import ScenarioError, load_scenario
+
+    case = limits.generate(case_seed)
+    for terminal, plant in ((t, p) for p in plants for t in terminals):
+        name = f"limits_case_{case_seed}_{terminal}_{plant}"
+        path = output / f"{name}.yaml"
+        if path.exists() and not _read_head(path).startswith("# ergsim campaign case"):
+            _fail(f"{path}: exists and was not written by ergsim campaign; choose another -o")
+        document = case.scenario(limits.TERMINAL_SETS[terminal], plant, name, includes)
+        path.write_text("# ergsim campaign case\n" + yaml_module.safe_dump(document, sort_keys=False))
+        try:
+            result = run_scenario(load_scenario(path, overrides), output)
+        except OutputError as error:
+            _fail(str(error))
+        except ScenarioError as error:
+            _bad_input(error)
+        _report(result, quiet=False, show_checks=False)
+        if result.status == "interrupted" or result.stop_requested:
+            click.echo("interrupted: log and summary finalised", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+
+
 def _campaign_table(rows: list[dict], scenes: int, seed: int, paired: dict[str, dict] | None = None) -> str:
     header = (
         "| body model | terminal set | runs | violations > 0.5 mm (model) | worst (mm) | mesh violations > 0.5 mm "
@@ -928,11 +1270,11 @@ def _campaign_table(rows: list[dict], scenes: int, seed: int, paired: dict[str, 
             continue
         lines += [
             "",
-            f"Same scenes ({model}), [energy, clearance] against [energy]: of {pair['scenes']} scenes both reached "
+            f"Same scenes ({model}), ergsim's default set against [energy]: of {pair['scenes']} scenes both reached "
             f"{pair['both_reached']}, taking a median {pair['median_extra_time_s']:+.2f} s longer "
             f"(90th percentile {pair['p90_extra_time_s']:+.2f} s; median ratio {pair['median_time_ratio']:.2f}); "
-            f"{pair['only_default_reached']} reached only with the clearance set, "
-            f"{pair['only_paper_reached']} only without it.",
+            f"{pair['only_default_reached']} reached only with the default set, "
+            f"{pair['only_paper_reached']} only with the paper's.",
         ]
     return "\n".join(lines)
 
@@ -1096,9 +1438,40 @@ def compare(
     )  # fmt: skip
 
 
+@main.command()
+@click.argument("log", type=click.Path(path_type=Path, dir_okay=False))
+@click.option(
+    "--ros2",
+    "ros2_dir",
+    required=True,
+    type=click.Path(path_type=Path, file_okay=False),
+    help="Write a ROS 2 bag (rosbag2: metadata.yaml and an MCAP file) into this new folder.",
+)
+def export(log: Path, ros2_dir: Path):
+    """Export a run log (either format) as a ROS 2 bag: joint states, /tf, /robot_description,
+    markers, the ERG's state and clearances (ergsim_msgs), the events (/rosout).
+
+    \b
+    Examples:
+      ergsim export outputs/exp6_human_follow_reference/exp6_human_follow_reference.mcap --ros2 outputs/exp6_bag
+    """
+    from ergsim.log.export import export_ros2
+
+    try:
+        result = export_ros2(log, ros2_dir)
+    except ErgsimError as error:  # the folder exists, the log cannot be read
+        _fail(str(error))
+    for note in result.notes:
+        click.echo(f"note: {note}", err=True)
+    counts = ", ".join(f"{topic} {n}" for topic, n in result.counts.items())
+    click.echo(f"{result.path}: a ROS 2 bag of {sum(result.counts.values())} messages ({counts})")
+
+
 def entry() -> None:
     """Console entry point: library errors that escape become exit code 2 with their message;
     SIGTERM is handled as Ctrl-C (runs stop at a tick's end with finalised logs, exit 130)."""
+    from ergsim.jobs import terminate_as_interrupt
+
     signal.signal(signal.SIGTERM, terminate_as_interrupt)
     try:
         main()

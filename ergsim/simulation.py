@@ -19,6 +19,7 @@ import numpy as np
 from ergsim.build import Episode, World, build_world, closed_loop, plant_for
 from ergsim.expectations import evaluate
 from ergsim.observers import HumanMetrics, LogWriter, Measure, ModelErrorMetrics, Progress, SafetyMetrics, SceneSampler
+from ergsim.observers.causes import explain
 from ergsim.observers.safety import REACH_SAMPLE_PERIOD
 from ergsim.observers.scene import SCENE_RATE
 from ergsim.obstacles import KINDS
@@ -111,7 +112,8 @@ def _observers(
     world = episode.world
     scenario = world.scenario
     compiled = episode.governor is not None and episode.governor.kernel_name == "native"
-    measure = Measure(world.robot, episode.true_obstacles, episode.perceived, mesh, compiled=compiled)
+    kernel = episode.governor.kernel if compiled else None
+    measure = Measure(world.robot, episode.true_obstacles, episode.perceived, mesh, compiled=compiled, kernel=kernel)
     safety = SafetyMetrics(
         measure, scenario.windows, world.erg_every, max(1, round(REACH_SAMPLE_PERIOD / plant.dt)), plant.dt
     )
@@ -150,6 +152,21 @@ def _model_error_summary(observers: _Observers, plant: PyBulletPlant) -> ModelEr
     if observers.model_error is None:
         return None
     return observers.model_error.result(plant.interface.lost_total if plant.interface is not None else 0)
+
+
+def _explained_reflexes(scenario: Scenario, plant: PyBulletPlant, safety: SafetyMetrics) -> list[dict[str, Any]]:
+    """Each reflex of the run with its ``cause`` (:func:`ergsim.observers.causes.explain`)."""
+    erg = scenario.erg
+    effects = scenario.plant.effects if scenario.plant is not None else ()
+    dt = erg.prediction.dt if erg.enabled else 0.0
+    horizon = dt * erg.prediction.steps if erg.enabled else 0.0
+    return [
+        {
+            **reflex.as_dict(),
+            "cause": explain(reflex.as_dict(), scenario.safety_method, erg, effects, safety.moves, horizon, dt),
+        }
+        for reflex in plant.monitor.reflexes
+    ]
 
 
 def _summary(
@@ -196,7 +213,7 @@ def _summary(
         final_clearance=safety.final_clearance(plant.q),
         erg_compute_ms=safety.compute_stats(),
         kernel=episode.governor.kernel_name if episode.governor is not None else None,
-        reflexes=[reflex.as_dict() for reflex in plant.monitor.reflexes],
+        reflexes=_explained_reflexes(scenario, plant, safety),
         human=observers.human.result(sim_time) if observers.human is not None else None,
         ik=_ik_summary(episode),
         model_error=_model_error_summary(observers, plant),
@@ -235,6 +252,7 @@ def run_episode(
     observers: Sequence[Observer] = (),
     duration: float | None = None,
     time_limit_s: float | None = None,
+    instrument: Callable[[ClosedLoop, tuple[Observer, ...]], tuple[Observer, ...]] | None = None,
 ) -> Summary | BareSummary:
     """Run ``episode`` on ``plant`` for the scenario's duration (or ``duration`` s, if
     shorter) and return its summary.
@@ -244,6 +262,8 @@ def run_episode(
     raises for a failure building the loop, inside it or in its metrics: it becomes status
     ``failed`` with the error in the summary (a KeyboardInterrupt in the loop, ``interrupted``).
     A run still going after ``time_limit_s`` of wall time ends at that tick as ``timed_out``.
+    ``instrument`` (``ergsim bench``'s whole-run mode) gets the built loop and its observers just
+    before the loop runs and returns the observers to run (it may wrap the loop's parts to time them).
     """
     scenario = episode.world.scenario
     events = log if log is not None else NullLog()
@@ -255,8 +275,9 @@ def run_episode(
     try:
         built = _observers(episode, plant, mesh, log, progress, observers)
         loop = closed_loop(episode, plant)
+        running = built.all if instrument is None else instrument(loop, built.all)
         length = scenario.duration if duration is None else min(duration, scenario.duration)
-        status = loop.run(length, built.all, stop=limit if time_limit_s is not None else stop)
+        status = loop.run(length, running, stop=limit if time_limit_s is not None else stop)
         if status == INTERRUPTED and limit.reached:
             status = TIMED_OUT
             events.event(plant.t, "timed_out", f"run cut at its time limit of {time_limit_s:g} s (wall time)", "error")

@@ -233,6 +233,12 @@ class TermSpec(Spec):
     delta: NonNegative = key("rad, static margin δ (joint range only)")
     zeta: Positive = key("rad, influence distance ζ (joint range only)")
     e_term: Positive = key("J, the terminal energy E_term, eq. (41)")
+    margin: NonNegative = key(
+        "the ERG's tightening of the limit, for a plant that is not the model: a fraction of the limit "
+        "(torque, speeds: the ERG keeps (1 - margin) of it), rad for the joint range (kept that much inside); "
+        "null or absent: none",
+        None,
+    )
 
     switch = "enabled"
 
@@ -256,7 +262,22 @@ class TerminalClearanceSpec(Spec):
     kappa: Positive = key("its DSM gain", 7.5)
 
 
-TERMINAL_SETS = ("energy", "clearance")
+@spec
+class TerminalJointRangeSpec(Spec):
+    """Γ_q(q_v), the joint-range terminal set: no joint leaves its range after the horizon."""
+
+    kappa: Positive = key("its DSM gain (it scales joules, as the terminal energy's)", 7.5)
+
+
+@spec
+class TerminalSpeedSpec(Spec):
+    """The speed terminal set: the joint and end-effector speeds after the horizon, bounded on
+    the closed loop linearised at q_v."""
+
+    kappa: Positive = key("its DSM gain (it scales rad/s and m/s, as the joint speeds')", 70.0)
+
+
+TERMINAL_SETS = ("energy", "clearance", "joint_range", "speed")
 
 
 def _terminal_sets(value: object) -> tuple[str, ...]:
@@ -296,13 +317,18 @@ class ErgSpec(Spec):
         "auto",
     )
     prediction: PredictionSpec = key("the prediction", hint=" (e.g. {dt: 0.002, steps: 100})")
-    terminal: TerminalSets = key("energy (E_term, eq. 41, if its term is enabled), clearance (Γ)", TERMINAL_SETS)
+    terminal: TerminalSets = key(
+        "energy (E_term, eq. 41, if its term is enabled), clearance (Γ), joint_range (Γ_q), speed (linearised tail)",
+        TERMINAL_SETS,
+    )
     terminal_clearance: TerminalClearanceSpec = key("the clearance terminal set", {})
+    terminal_joint_range: TerminalJointRangeSpec = key("the joint-range terminal set", {})
+    terminal_speed: TerminalSpeedSpec = key("the speed terminal set", {})
     terminal_energy: Annotated[TermSpec, Takes("enabled", "e_term", "kappa")] = _term("terminal energy, eq. (41)")
-    torque: Annotated[TermSpec, Takes("enabled", "kappa")] = _term("joint torques, constraint (2)")
-    joint_position: Annotated[TermSpec, Takes("enabled", "kappa", "delta", "zeta")] = _term("joint range (3)")
-    joint_velocity: Annotated[TermSpec, Takes("enabled", "kappa")] = _term("joint speeds (4)")
-    ee_velocity: Annotated[TermSpec, Takes("enabled", "kappa")] = _term("end-effector speeds (5)")
+    torque: Annotated[TermSpec, Takes("enabled", "kappa", "margin")] = _term("joint torques, constraint (2)")
+    joint_position: Annotated[TermSpec, Takes("enabled", "kappa", "delta", "zeta", "margin")] = _term("joint range (3)")
+    joint_velocity: Annotated[TermSpec, Takes("enabled", "kappa", "margin")] = _term("joint speeds (4)")
+    ee_velocity: Annotated[TermSpec, Takes("enabled", "kappa", "margin")] = _term("end-effector speeds (5)")
 
     switch = "enabled"
 
@@ -316,6 +342,19 @@ class ErgSpec(Spec):
         return self.terminal_clearance.kappa
 
     def problems(self, check: Check) -> Iterator[Rule]:
+        for name in ("torque", "joint_velocity", "ee_velocity"):
+            term = getattr(self, name) if self.ok(name) else None
+            if term is not None and term.ok("margin") and term.margin is not None and not term.margin < 1.0:
+                yield (name, "margin"), f"is a fraction of the limit, below 1, got {fmt(term.margin)}"
+        term = self.joint_position if self.ok("joint_position") else None
+        limits = check.limits
+        if term is not None and term.ok("margin") and term.margin and limits is not None and limits.ordered:
+            half = float(np.min(np.asarray(limits.q_max) - np.asarray(limits.q_min))) / 2.0
+            if not term.margin < half:
+                yield (
+                    ("joint_position", "margin"),
+                    f"must leave a joint range (below {fmt(half)} rad), got {fmt(term.margin)}",
+                )
         if self.ok("enabled", *TERM_NAMES) and self.enabled and not any(term.enabled for term in self.terms.values()):
             yield (), f"at least one term ({', '.join(TERM_NAMES)}) must be enabled when the ERG is"
         if self.ok("kernel") and self.enabled and self.kernel == "native":
@@ -347,14 +386,6 @@ class JointStep(Spec):
             if check.step is not None and not self.t > check.step:
                 yield ("t",), f"step times must increase strictly: {fmt(self.t)} follows {fmt(check.step)}"
             check.step = self.t
-        limits = check.limits
-        for joint in limits.outside(self.q) if self.ok("q") and limits is not None else ():
-            yield (
-                ("q",),
-                f"outside the joint range at joint {joint + 1} ({fmt(self.q[joint])} rad not in "
-                f"[{fmt(limits.q_min[joint])}, {fmt(limits.q_max[joint])}]): the ERG will stop short",
-                "warning",
-            )
 
 
 @spec
@@ -393,6 +424,9 @@ RESERVED_NAMES = (
     "ee_linear_velocity",
     "ee_angular_velocity",
     "terminal_energy",
+    "terminal_clearance",
+    "terminal_joint_range",
+    "terminal_speed",
     *(kind for kind, _ in OBSTACLE_SPECS.values()),
 )
 """Names an obstacle may not have: they name constraints or obstacle kinds in summary.json."""
@@ -788,6 +822,24 @@ class Document(Spec):
         method = self.safety.method
         return "none" if method == "erg" and not self.erg.enabled else method
 
+    def range_promise(self) -> str:
+        """What happens to a reference outside the joint range: the ERG stops short where its
+        joint-range term and the joint-range terminal set (docs/terminal-limits.md) hold the range
+        before and after the horizon; otherwise nothing keeps the arm from passing the limit."""
+        method = self.safety_method
+        if method == "none":
+            return "the ERG is off (erg.enabled: false), so PD+g drives the arm past the limit (a Franka reflex)"
+        if method != "erg":
+            return f"safety.method {method} does not hold the joint range after a step; the arm may pass the limit"
+        if not self.erg.joint_position.enabled:
+            return "erg.joint_position is disabled, so nothing holds the range: the arm may pass the limit"
+        if "joint_range" not in self.erg.terminal:
+            return (
+                "erg.terminal has no joint_range, so the range is held over the horizon only and the arm may "
+                "pass the limit after it (a Franka reflex)"
+            )
+        return "the ERG will stop short"
+
     def plain(self, data: dict[str, Any]) -> dict[str, Any]:
         """As :meth:`Spec.plain`, without ``plant`` when there is none (the resolved scenario of a
         run whose plant is the model is what it was before the section existed)."""
@@ -797,18 +849,34 @@ class Document(Spec):
         return plain
 
     def problems(self, check: Check) -> Iterator[Rule]:
-        """The navigation field alone needs the ERG's parameters (``erg.enabled``). The robot must
-        not start inside a static obstacle or its static margin δ (with the scenario's body
-        model); a reference step there is a warning (the ERG stops short)."""
+        """The navigation field alone needs the ERG's parameters (``erg.enabled``). A reference
+        step outside the joint range is a warning that says whether the ERG holds the range
+        there (:meth:`range_promise`). The robot must not start inside a static obstacle or its
+        static margin δ (with the scenario's body model); a reference step there is a warning
+        (the ERG stops short). No static obstacle may cut into the robot's fixed base (link 0)."""
         if self.ok("safety", "erg") and self.safety.method == "nf_only" and not self.erg.enabled:
             yield ("safety", "method"), "nf_only uses the ERG's navigation field: erg.enabled must be true"
+        limits = check.limits
+        if self.ok("reference", "erg", "safety") and limits is not None and limits.ordered:
+            promise = self.range_promise()
+            for i, step in enumerate(self.reference.joint_steps):
+                for joint in limits.outside(step.q):
+                    yield (
+                        ("reference", "joint_steps", i, "q"),
+                        f"outside the joint range at joint {joint + 1} ({fmt(step.q[joint])} rad not in "
+                        f"[{fmt(limits.q_min[joint])}, {fmt(limits.q_max[joint])}]): {promise}",
+                        "warning",
+                    )
         if not self.ok("robot", "obstacles") or not self.obstacles.all:
             return
         if check.failed(("robot",), ("obstacles",)):
             return
+        from ergsim.scenario.collisions import base_collisions, starting_collisions, step_collisions
+
+        for group, i, message in base_collisions(self.obstacles):
+            yield ("obstacles", group, i), message
         if not self.robot.ok("q0", "hand", "payload", "link_radii"):
             return
-        from ergsim.scenario.collisions import starting_collisions, step_collisions
 
         for message in starting_collisions(self.robot, self.obstacles):
             yield ("robot", "q0"), message
