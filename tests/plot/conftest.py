@@ -1,7 +1,9 @@
 """Real short runs shared by the plot tests (nothing mocked).
 
-- ``wall``: 0.6 s, a wall with its DSM term, a joint step at 0.1 s; Δ reaches 0 at ~0.41 s
-  (the end-effector speed term predicts a violation, as in the paper's Exp. 1).
+- ``wall``: 0.6 s, a wall with its DSM term, a joint step at 0.1 s, the terminal sets
+  ``[energy, clearance]`` (without ergsim's speed set, which keeps q_v slow enough here that Δ
+  stays above 0); Δ reaches 0 at ~0.41 s (the end-effector speed term predicts a violation, as in
+  the paper's Exp. 1).
 - ``nodsm``: the same with ``obstacles.walls[0].dsm=false``, for overlays (cf. Exps. 2 vs 3).
 - ``off``: the same with the ERG off: the raw step triggers reflexes; no /erg/state.
 - ``literal``: the ERG on with eq. (12) stepped as written at 100 Hz (``erg.update=literal``):
@@ -25,7 +27,13 @@ from ergsim.scenario import load_scenario
 from tests.paths import SCENARIOS
 from tests.runs import QA, wall_scenario_text
 
-SCENARIO = wall_scenario_text("plot_wall", "A 0.6 s joint step next to a wall (plot tests)", 0.6, step=QA)
+SCENARIO = wall_scenario_text(
+    "plot_wall",
+    "A 0.6 s joint step next to a wall (plot tests)",
+    0.6,
+    step=QA,
+    body="erg:\n  terminal: [energy, clearance]\n",
+)
 
 
 @dataclass
