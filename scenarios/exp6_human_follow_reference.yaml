@@ -44,7 +44,8 @@ expect:
     # about 1.5 s, a constraint violation at zero energy. Here the paper's segments get away by
     # 29 mm (docs/experiments.md, "event by event"): the robot's pose is struck (q_r inadmissible), Delta = 0
     # for a moment, and the robot moves 0.46 m out of the way; nothing is violated.
-    - {from: 24.9, to: 27.5, at: 25.2, label: strike (gets away), min_reference_clearance: {max: 0.0}, min_dsm: {max: 0.0}, violation_time_s: 0.0, min_clearance: {operator_lower_arm: {min: 0.0, max: 0.05}}, max_ee_displacement: {min: 0.2}}
+    # Δ falls to 0.032, not 0 as in the paper: the speed terminal set slows the approach (docs/experiments.md, "The default terminal sets").
+    - {from: 24.9, to: 27.5, at: 25.2, label: strike (gets away), min_reference_clearance: {max: 0.0}, min_dsm: {max: 0.1}, violation_time_s: 0.0, min_clearance: {operator_lower_arm: {min: 0.0, max: 0.05}}, max_ee_displacement: {min: 0.2}}
     # Following the plate again (rad).
     - {from: 21.0, to: 24.0, min_error: {qr_q: 0.03}}
   min_clearance:
