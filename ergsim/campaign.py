@@ -8,7 +8,8 @@ Each case is drawn from its seed alone (so any case can be re-run from it):
   :mod:`ergsim.obstacles` shapes it), placed across the straight joint-space path
   between them: each on a point of the arm's links at some configuration along that path
   (so the arm must go around or stop), never containing the start (its segment clearance is
-  at least δ + 2 cm); where an obstacle covers the target's arm, the target is steady-state
+  at least δ + 2 cm) nor cutting into the robot's fixed base (:mod:`ergsim.robot.base`); where
+  an obstacle covers the target's arm, the target is steady-state
   inadmissible and the ERG must settle on an approximation;
 - an influence margin ζ uniform in [0.03, 0.4] m for all obstacles (δ = 0.01 m, κ = 100 for
   walls and 150 for the others, the paper's), and an ERG rate of 100 Hz or 1 kHz.
@@ -42,12 +43,13 @@ import numpy as np
 from ergsim.erg.constraints import ObstacleConstraint
 from ergsim.obstacles import KINDS, ObstacleKind, Placement, group
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotData, RobotModel
+from ergsim.robot.base import BASE_TOLERANCE, base_depth
 from ergsim.robot.body import Body
 from ergsim.robot.capsules import panda_link_radii
 from ergsim.sim.status import REFLEX_KINDS
 
 #: The terminal sets a campaign compares, by the name used in tables and JSON lines.
-TERMINAL_SETS = {"paper": ("energy",), "default": ("energy", "clearance")}
+TERMINAL_SETS = {"paper": ("energy",), "default": ("energy", "clearance", "joint_range", "speed")}
 #: The ERG's models of the robot's body a campaign compares: name -> robot.link_radii.
 MODELS = {"segments": "none", "capsules": "panda"}
 #: A violation larger than this counts (m): the tolerance of the paper's wall experiments.
@@ -145,6 +147,8 @@ def generate(seed: int) -> Case:
             entry = kind.sample(rng, f"{kind.name}{k}", _placement(rng, robot, start, target, zeta))
             if float(_constraint(kind, entry, robot.robot.body).clearance(start_points)) < DELTA + 0.02:
                 continue  # it would contain (or touch) the start's capsules: drop it
+            if base_depth(lambda body, kind=kind, entry=entry: _constraint(kind, entry, body)) > BASE_TOLERANCE:
+                continue  # it cuts into the fixed base, which no controller can keep off: drop it
             placed[kind.group].append(entry)
         if not any(placed.values()):
             continue
@@ -242,18 +246,26 @@ def run_case(seed: int, terminal: str, model: str = "segments") -> dict:
 
 
 def paired_time_cost(
-    results: Sequence[dict], slower: str = "default", faster: str = "paper", model: str = "segments"
+    results: Sequence[dict],
+    slower: str = "default",
+    faster: str = "paper",
+    model: str = "segments",
+    group: tuple[str, str] | None = None,
 ) -> dict:
     """What terminal set ``slower`` costs in speed against ``faster`` on the same scenes, with
-    the body model ``model``.
+    the body model ``model`` (or, for another campaign's rows, those whose column ``group[0]``
+    is ``group[1]``: the limits campaign's plant).
 
     Medians over reached runs alone compare different scenes; this pairs them: scenes both
     reached, the median of their time difference (s) and of its ratio, and the scenes reached
     by only one of the two.
     """
-    by_job = {
-        (r["seed"], r["terminal"]): r for r in results if r.get("max_violation") is not None and r["model"] == model
-    }
+    column, value = group if group is not None else ("model", model)
+
+    def finished(row: dict) -> bool:
+        return row.get("status") not in (None, "failed")
+
+    by_job = {(r["seed"], r["terminal"]): r for r in results if finished(r) and r.get(column) == value}
     seeds = sorted({seed for seed, terminal in by_job if (seed, slower) in by_job and (seed, faster) in by_job})
     extra, ratio, only_slower, only_faster = [], [], 0, 0
     for seed in seeds:
