@@ -22,6 +22,7 @@ import dataclasses
 import json
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -57,6 +58,9 @@ from ergsim.sim.plant import PyBulletPlant
 from ergsim.sim.reference import StepReference
 from ergsim.sim.sensing import Sensing
 from ergsim.sim.torque_interface import TorqueInterface
+
+if TYPE_CHECKING:
+    from ergsim.safety.cbf_torque import TorqueBarrierFilter
 
 #: Streams of the plant's seeded randomness (one generator each, from the plant's seed).
 INERTIALS_STREAM, PACKETS_STREAM, SENSING_STREAM = 1, 2, 3
@@ -121,6 +125,7 @@ class World:
         perceived = {o.name: o for o in environment.perceived_obstacles} if environment is not None else {}
         true_obstacles = (*self.static_obstacles, *(environment.true_obstacles if environment is not None else ()))
         governor = build_safety_layer(self, tuple(perceived.values()))
+        torque_filter = build_torque_filter(self, tuple(perceived.values()))
         return Episode(
             world=self,
             controller=PDGravity(self.robot, scenario.robot.kp, scenario.robot.kd),
@@ -132,6 +137,7 @@ class World:
             environment=environment,
             torque_interface=build_torque_interface(scenario, self.control_period),
             sensing=build_sensing(scenario, self.control_period),
+            torque_filter=torque_filter,
         )
 
 
@@ -145,7 +151,8 @@ class Episode:
     its perceived obstacle (for the perceived clearances). ``torque_interface`` and ``sensing``:
     the simulated robot's (None: the command reaches the joints, the state is measured exactly).
     ``governor`` is the scenario's safety layer (the ERG, or ``safety.method``'s alternative;
-    None for ``none``).
+    None for ``none`` and ``cbf_torque``). ``torque_filter``: the torque-level CBF between PD+g and
+    the plant (``cbf_torque``), else None.
     """
 
     world: World
@@ -158,6 +165,7 @@ class Episode:
     environment: Environment | None = None
     torque_interface: TorqueInterface | None = None
     sensing: Sensing | None = None
+    torque_filter: TorqueBarrierFilter | None = None
 
 
 def build_limits(scenario: Scenario) -> PandaLimits:
@@ -382,10 +390,11 @@ def build_governor(world: World, perceived: tuple[ObstacleConstraint, ...]) -> G
 
 def build_safety_layer(world: World, perceived: tuple[ObstacleConstraint, ...]) -> SafetyLayer | None:
     """The scenario's safety layer (``safety.method``, :mod:`ergsim.safety`) over the world's
-    static obstacles and a run's perceived ones; None for ``none`` (q_v = q_r)."""
+    static obstacles and a run's perceived ones; None for ``none`` (q_v = q_r) and ``cbf_torque``
+    (no governor: :func:`build_torque_filter`)."""
     scenario = world.scenario
     method = scenario.safety_method
-    if method == "none":
+    if method in ("none", "cbf_torque"):
         return None
     if method == "erg":
         return build_governor(world, perceived)
@@ -414,6 +423,21 @@ def build_safety_layer(world: World, perceived: tuple[ObstacleConstraint, ...]) 
     return BarrierFilter(world.robot, obstacles, moving, nominal, qp, rate)
 
 
+def build_torque_filter(world: World, perceived: tuple[ObstacleConstraint, ...]) -> TorqueBarrierFilter | None:
+    """The torque-level CBF of ``safety.method: cbf_torque`` over the world's static obstacles and
+    a run's perceived ones (:mod:`ergsim.safety.cbf_torque`), at the control rate; else None."""
+    scenario = world.scenario
+    if scenario.safety_method != "cbf_torque":
+        return None
+    from ergsim.safety.cbf_torque import TorqueBarrierFilter, TorqueBarrierParameters
+
+    spec = scenario.safety.cbf_torque
+    parameters = TorqueBarrierParameters(**dataclasses.asdict(spec))
+    obstacles = (*world.static_obstacles, *perceived)
+    moving = [False] * len(world.static_obstacles) + [True] * len(perceived)
+    return TorqueBarrierFilter(world.robot, world.limits, obstacles, moving, parameters, scenario.rates.control)
+
+
 def build_world(scenario: Scenario) -> World:
     """The immutable part of ``scenario``'s simulation; raises ParameterError for bad input
     that validation cannot see (e.g. an unphysical payload), before anything is written."""
@@ -438,6 +462,7 @@ def build_world(scenario: Scenario) -> World:
         build_governor(world, ())  # its parameter checks, once, before any run
     if scenario.safety_method not in ("erg", "none"):
         build_safety_layer(world, ())  # the same for the alternative layers
+        build_torque_filter(world, ())
     return world
 
 
@@ -476,8 +501,8 @@ def plant_record(world: World) -> dict[str, str] | None:
 
 
 def closed_loop(episode: Episode, plant: PyBulletPlant) -> ClosedLoop:
-    """The closed loop of one run: ``episode``'s governor, controller, reference and
-    environment around ``plant``, with the scenario's ``halt_on_reflex``, q_v from q0."""
+    """The closed loop of one run: ``episode``'s governor (or torque filter), controller, reference
+    and environment around ``plant``, with the scenario's ``halt_on_reflex``, q_v from q0."""
     scenario = episode.world.scenario
     return ClosedLoop(
         plant,
@@ -487,6 +512,7 @@ def closed_loop(episode: Episode, plant: PyBulletPlant) -> ClosedLoop:
         halt_on_reflex=scenario.robot.halt_on_reflex,
         environment=episode.environment,
         q_v0=scenario.robot.q0,
+        torque_filter=episode.torque_filter,
     )
 
 
