@@ -273,7 +273,7 @@ def whole_run_child(scenario: Scenario, marks: dict[str, float], output: str, re
     time and the ERG ticks."""
     from pathlib import Path
 
-    from ergsim.run import run_scenario
+    from ergsim.logged_run import run_scenario
 
     timer = WholeRunTimer()
     ticks = _Ticks()

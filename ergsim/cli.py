@@ -223,8 +223,8 @@ def run(
     """
     from ergsim.build import build_world
     from ergsim.log.live import DEFAULT_PORT, LiveView
+    from ergsim.logged_run import run_scenario
     from ergsim.outputs import OutputError
-    from ergsim.run import run_scenario
 
     if not live and (port is not None or pace is not None):
         _fail("--port and --pace go with --live")
@@ -416,7 +416,7 @@ def _plot_sweep(source, output, fmt, dpi, x_axis, metrics, by, where, heatmap) -
 
 def _replay_one(job: tuple[str, str]) -> dict:
     """Worker: load and run one scenario (path, output root), return what the table needs."""
-    from ergsim.run import run_scenario
+    from ergsim.logged_run import run_scenario
     from ergsim.scenario import load_scenario
 
     path, output = job
@@ -1227,8 +1227,8 @@ def _limits_case(
     import yaml as yaml_module
 
     from ergsim import limits_campaign as limits
+    from ergsim.logged_run import run_scenario
     from ergsim.outputs import OutputError
-    from ergsim.run import run_scenario
     from ergsim.scenario import ScenarioError, load_scenario
 
     case = limits.generate(case_seed)
@@ -1294,8 +1294,8 @@ def _campaign_case(case_seed: int, terminals: list[str], models: list[str], outp
     import yaml as yaml_module
 
     from ergsim import campaign as campaigns
+    from ergsim.logged_run import run_scenario
     from ergsim.outputs import OutputError
-    from ergsim.run import run_scenario
     from ergsim.scenario import load_scenario
 
     case = campaigns.generate(case_seed)

@@ -7,7 +7,7 @@ from click.testing import CliRunner
 from ergsim.cli import main
 from ergsim.human import keyframe_trace, write_csv_trace
 from ergsim.log import read_log
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.paths import CONFIGS
 from tests.scenario.helpers import write

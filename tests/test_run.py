@@ -14,8 +14,8 @@ import yaml
 
 from ergsim.errors import ParameterError
 from ergsim.log import read_log
+from ergsim.logged_run import run_scenario
 from ergsim.outputs import MARKER, OutputError
-from ergsim.run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.runs import short_scenario
 

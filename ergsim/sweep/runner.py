@@ -93,7 +93,7 @@ def _run(case: Case, options: RunOptions, shipped_root: str | None) -> CaseResul
         data = simulate(scenario, mesh=True, time_limit_s=options.timeout_s).to_json()
     else:
         from ergsim.log import jsonable
-        from ergsim.run import run_scenario
+        from ergsim.logged_run import run_scenario
 
         with tempfile.TemporaryDirectory(prefix="ergsim-case-") as folder:
             result = run_scenario(scenario, Path(folder), time_limit_s=options.timeout_s)

@@ -378,7 +378,7 @@ def test_a_run_records_its_kernel(tmp_path, kernel) -> None:
     import json
 
     from ergsim.log.reader import read_log
-    from ergsim.run import run_scenario
+    from ergsim.logged_run import run_scenario
     from ergsim.scenario import load_scenario
     from tests.runs import short_scenario
 

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from ergsim.cli import main
 from ergsim.log import read_log
 from ergsim.log.export import DISTRO, JOINT_NAMES, msg_folder, typestore
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.log.helpers import OLD_FORMAT
 from tests.paths import ROOT, SCENARIOS

@@ -10,7 +10,7 @@ import numpy as np
 
 from ergsim.log import read_log
 from ergsim.log.layout import DOCS_LAYOUT, DOCS_SCENARIO, layout_for, layout_for_scenario, text, topics_named
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.paths import ROOT
 

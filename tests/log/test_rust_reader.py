@@ -110,7 +110,7 @@ def test_the_rust_crate_reads_every_record_of_a_new_log(rust_reader, new_log) ->
 
 
 def test_the_rust_crate_reads_a_real_run_and_an_old_log(rust_reader, tmp_path) -> None:
-    from ergsim.run import run_scenario
+    from ergsim.logged_run import run_scenario
     from ergsim.scenario import load_scenario
     from tests.paths import SCENARIOS
 

@@ -3,8 +3,8 @@ hand-built inputs and on real runs."""
 
 import json
 
+from ergsim.logged_run import run_scenario
 from ergsim.observers.causes import ReferenceMoves, explain
-from ergsim.run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.paths import CONFIGS
 

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from ergsim.build import build_world
 from ergsim.cli import main
 from ergsim.log import read_log
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import load_scenario
 from ergsim.sim.status import COMMUNICATION_REFLEX
 from ergsim.simulation import simulate

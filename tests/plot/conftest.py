@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 from ergsim.log import RunLogContents, read_log
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.paths import SCENARIOS
 from tests.runs import QA, wall_scenario_text

@@ -19,10 +19,10 @@ from matplotlib.figure import Figure
 
 from ergsim.build import build_world
 from ergsim.log import LogError, RunLog, read_log
+from ergsim.logged_run import run_scenario
 from ergsim.plot import FIGURES, NothingToPlot, plot_logs, prepare
 from ergsim.plot.figures import clearances, compute_time, dsm, end_effector, joint_references, reference_errors
 from ergsim.robot import PandaDescription, Payload, RobotModel
-from ergsim.run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.runs import short_scenario
 
