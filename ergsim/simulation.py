@@ -176,9 +176,16 @@ def _summary(
     safety = observers.safety
     sim_time = plant.t
     max_violation = {kind: plant.monitor.max_violation[kind] for kind in REFLEX_KINDS}
+    # Per obstacle kind: the scenario's static obstacles of that kind only. People's parts are
+    # modelled as spheres and cylinders but are reported under their own names (below), never
+    # as a kind the scenario may not have.
     for kind in KINDS.values():
         max_violation[kind.name] = max(
-            (safety.obstacle_violation[o.name] for o in episode.true_obstacles if isinstance(o, kind.constraint)),
+            (
+                safety.obstacle_violation[o.name]
+                for o in episode.world.static_obstacles
+                if isinstance(o, kind.constraint)
+            ),
             default=0.0,
         )
     max_violation.update(safety.obstacle_violation)

@@ -10,8 +10,9 @@ A field whose metric is keyed by name says by which names (``keys``):
 
 - ``"obstacles"``: every obstacle of the run (static ones and people's body parts);
 - ``"perceived"``: the people's body parts (what the ERG perceives of them);
-- ``"violations"``: Franka's reflex kinds, the obstacle kinds (the worst over all obstacles of
-  that kind) and every obstacle.
+- ``"violations"``: Franka's reflex kinds, the obstacle kinds (the worst over the scenario's
+  static obstacles of that kind: people's parts count under their own names only) and every
+  obstacle.
 
 Lengths in m, angles in rad, speeds in m/s or rad/s, torques in Nm, times in s.
 """

@@ -58,7 +58,8 @@ def test_summary_reports_the_encounter(human_run):
     assert human["max_marker_speed"] > 1.5  # m/s
     assert set(summary["min_perceived_clearance"]) == {"op_head", "op_upper_arm", "op_lower_arm"}
     assert summary["max_violation"]["op_lower_arm"] == pytest.approx(-summary["min_clearance"]["op_lower_arm"])
-    assert summary["max_violation"]["cylinder"] >= summary["max_violation"]["op_lower_arm"]
+    # the scenario has no cylinder of its own: the person's arm is reported under its own name only
+    assert summary["max_violation"]["cylinder"] == 0.0 and summary["max_violation"]["sphere"] == 0.0
     assert summary["delta_zero_time_s"] > 0.0
     assert result.passed
 
@@ -118,7 +119,8 @@ def test_each_violation_episode_is_reported(human_run):
     for episode in episodes:
         assert episode["end"] >= episode["start"]
         assert episode["obstacles"] and set(episode["obstacles"]) <= {"op_head", "op_upper_arm", "op_lower_arm"}
-        assert 0.0 < episode["max_depth"] <= result.summary["max_violation"]["cylinder"] + 1e-12
+        deepest = max(result.summary["max_violation"][name] for name in ("op_head", "op_upper_arm", "op_lower_arm"))
+        assert 0.0 < episode["max_depth"] <= deepest + 1e-12
         assert episode["max_ee_speed"] >= episode["ee_speed_at_start"] >= 0.0
         assert 0.0 <= episode["delta_zero_fraction"] <= 1.0
         total += episode["end"] - episode["start"] + 0.001
