@@ -130,6 +130,14 @@ def _report(result, quiet: bool, show_checks: bool) -> None:
                 click.echo(f"  min DSM: {summary['min_dsm']:.4g}, Δ = 0 for {100 * summary['dsm_zero_fraction']:.1f} %")
             final = summary["final_error"]
             click.echo(f"  final |q_r - q_v| = {final['qr_qv']:.4g} rad, |q_r - q| = {final['qr_q']:.4g} rad")
+            if final.get("pose_position_m") is not None:
+                click.echo(
+                    f"  final pose error: {final['pose_position_m']:.4g} m, {final['pose_rotation_rad']:.4g} rad"
+                )
+            if summary.get("reached"):
+                click.echo(f"  reached q_r after {summary['time_to_reach_s']:.3f} s")
+            elif summary.get("end_short"):
+                click.echo(f"  ended short of q_r: {summary['end_short']['reason']}")
         if summary["reflexes"]:
             kinds = sorted({r["kind"] for r in summary["reflexes"]})
             click.echo(f"  reflexes: {len(summary['reflexes'])} ({', '.join(kinds)})")

@@ -7,6 +7,8 @@ observers when a log is given. :func:`simulate` does the same without writing an
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import signal
 import threading
 import time
@@ -19,16 +21,17 @@ import numpy as np
 from ergsim.build import Episode, World, build_world, closed_loop, plant_for
 from ergsim.expectations import evaluate
 from ergsim.observers import HumanMetrics, LogWriter, Measure, ModelErrorMetrics, Progress, SafetyMetrics, SceneSampler
-from ergsim.observers.causes import explain
+from ergsim.observers.causes import end_short, explain
 from ergsim.observers.safety import REACH_SAMPLE_PERIOD
 from ergsim.observers.scene import SCENE_RATE
 from ergsim.obstacles import KINDS
+from ergsim.robot.model import Configuration
 from ergsim.scenario import Scenario
 from ergsim.sim.loop import ClosedLoop, Observer
 from ergsim.sim.mesh_clearance import MeshClearance
 from ergsim.sim.plant import PyBulletPlant
-from ergsim.sim.status import FAILED, HALTED_BY_REFLEX, INTERRUPTED, REFLEX_KINDS, TIMED_OUT
-from ergsim.summary import IKSummary, ModelErrorSummary, Summary, _Part, info
+from ergsim.sim.status import COMPLETED, FAILED, HALTED_BY_REFLEX, INTERRUPTED, REFLEX_KINDS, TIMED_OUT
+from ergsim.summary import EndShort, FinalError, IKSummary, ModelErrorSummary, Summary, _Part, info
 
 
 @dataclass
@@ -198,6 +201,7 @@ def _summary(
     if episode.torque_filter is not None:
         settle_at = plant.q if float(np.linalg.norm(plant.dq)) < REST_SPEED else None
     min_dsm, zero_fraction = safety.delta_stats()
+    time_to_reach = safety.time_to_reach(q_r)
     summary = Summary(
         scenario=scenario.name,
         status=status,
@@ -213,9 +217,12 @@ def _summary(
         dsm_zero_fraction=zero_fraction,
         delta_zero_time_s=safety.delta_zero_ticks * plant.dt,
         max_speed_when_delta_zero=safety.max_speed_when_delta_zero,
-        final_error=safety.final_error(q_r, q_v, plant.q),
+        final_error=_final_error(episode, safety, q_r, q_v, plant.q, end),
         max_error=safety.max_error_summary(),
-        time_to_reach_s=safety.time_to_reach(settle_at) if settle_at is not None else None,
+        time_to_reach_s=time_to_reach,
+        reached=time_to_reach is not None,
+        time_to_settle_s=safety.time_to_reach(settle_at) if settle_at is not None else None,
+        end_short=_end_short(episode, safety, q_v) if status == COMPLETED and time_to_reach is None else None,
         max_ee_speed=safety.max_ee_speed,
         final_clearance=safety.final_clearance(plant.q),
         erg_compute_ms=safety.compute_stats(),
@@ -230,6 +237,42 @@ def _summary(
     )
     summary.expectations = evaluate(scenario.expect, summary.to_json())
     return summary
+
+
+def _final_error(
+    episode: Episode, safety: SafetyMetrics, q_r: np.ndarray, q_v: np.ndarray, q: np.ndarray, end: float
+) -> FinalError:
+    """The final reference errors (rad) and, for a pose reference, the end effector's position
+    (m) and orientation (rad) error to the target's true pose at the end."""
+    final = safety.final_error(q_r, q_v, q)
+    target = episode.environment.target if episode.environment is not None else None
+    pose = target.true_pose(end) if target is not None else None
+    if pose is None:
+        return final
+    reached = episode.world.robot.create_data().ee_pose(q)
+    rotation = pose[:3, :3].T @ reached[:3, :3]
+    angle = math.acos(min(1.0, max(-1.0, (float(np.trace(rotation)) - 1.0) / 2.0)))
+    position = float(np.linalg.norm(pose[:3, 3] - reached[:3, 3]))
+    return dataclasses.replace(final, pose_position_m=position, pose_rotation_rad=angle)
+
+
+def _end_short(episode: Episode, safety: SafetyMetrics, q_v: np.ndarray) -> EndShort:
+    """Why the run ended short of q_r: the last ERG tick's DSM terms and the navigation field's
+    repulsions at the final q_v (:func:`ergsim.observers.causes.end_short`)."""
+    method = episode.world.scenario.safety_method
+    governor = episode.governor
+    constraints = getattr(governor, "constraints", None) or getattr(
+        getattr(governor, "reference", None), "constraints", []
+    )
+    repulsions: dict[str, float] = {}
+    if method == "erg" and constraints:
+        config = Configuration(episode.world.robot, q_v)
+        for constraint in constraints:
+            term = constraint.repulsion(config)
+            repulsions[constraint.name] = float(np.linalg.norm(term)) if term is not None else 0.0
+    step = safety.last_step
+    terms = dict(step.terms) if step is not None and method == "erg" else None
+    return EndShort(**end_short(method, terms, step.delta if step is not None else None, repulsions))
 
 
 class _TimeLimit:

@@ -116,6 +116,27 @@ class FinalError(_Part):
     qr_qv: float = metric("‖q_r − q_v‖ at the end: how far the applied reference stopped short", "rad")
     qr_q: float = metric("‖q_r − q‖ at the end", "rad")
     qv_q: float = metric("‖q_v − q‖ at the end: how far the robot is from the applied reference", "rad")
+    pose_position_m: float | None = metric(
+        "a pose reference's end-effector position error at the end: ‖p_target − p(q)‖ (null without one)",
+        "m",
+        default=None,
+    )
+    pose_rotation_rad: float | None = metric(
+        "a pose reference's end-effector orientation error at the end: the angle of R_targetᵀ R(q) (null without one)",
+        "rad",
+        default=None,
+    )
+
+
+@dataclass
+class EndShort(_Part):
+    """Why a completed run ended short of its reference q_r: what the safety layer was holding
+    to at its last tick."""
+
+    reason: str = info("one sentence: the binding DSM term(s) and the repelling constraints")
+    holding: list[str] = info("the DSM terms that hold Δ at 0 at the last ERG tick (κ·margin ≤ 0)")
+    least_term: str | None = info("the DSM term with the least κ·margin at the last ERG tick (Δ's bound)")
+    repelled_by: list[str] = info("the constraints whose navigation-field repulsion acts at the final q_v")
 
 
 @dataclass
@@ -295,10 +316,18 @@ class Summary(_Part):
     final_error: FinalError = metric("the reference errors at the end")
     max_error: MaxError = metric("the largest reference errors over the run")
     time_to_reach_s: float | None = metric(
-        "time from the reference's last change until q comes, and stays, within 0.02 rad of where q_v ends "
-        "(the reference or its admissible approximation; q at 100 Hz); null if not settled by the end",
+        "time from the reference's last change until q comes, and stays, within 0.02 rad of the reference q_r "
+        "(q at 100 Hz); null if q never gets there for good (stopped short, or still moving at the end)",
         "s",
     )
+    reached: bool = info("whether q ends within 0.02 rad of the reference q_r and stays (time_to_reach_s not null)")
+    time_to_settle_s: float | None = metric(
+        "time from the reference's last change until q comes, and stays, within 0.02 rad of where q_v ends "
+        "(the reference or the admissible configuration the ERG stopped at; the torque CBF: where q comes to "
+        "rest); null if not settled by the end",
+        "s",
+    )
+    end_short: EndShort | None = info("why a completed run ended short of its reference (null if it reached it)")
     max_ee_speed: float = metric("largest end-effector speed", "m/s")
     final_clearance: dict[str, float] = metric(
         "segment-model clearance to the obstacle in the final state", "m", bound="min", keys="obstacles"

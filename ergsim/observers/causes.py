@@ -96,3 +96,47 @@ def explain(
     if plant_effects:
         return f"{where}: the plant is not the model ({', '.join(plant_effects)})"
     return f"{where}, on the ideal plant: the prediction's discretisation (dt {prediction_dt:g} s) or its model"
+
+
+#: A navigation-field repulsion counts as acting when its norm is above this (rad/s per unit Δ).
+REPULSION_ACTING = 1e-9
+
+
+def end_short(
+    method: str,
+    last_terms: dict[str, float] | None,
+    last_delta: float | None,
+    repulsions: dict[str, float],
+) -> dict[str, Any]:
+    """Why a completed run ended short of its reference q_r (the summary's ``end_short``).
+
+    Args:
+        method: the safety layer that ran.
+        last_terms: κ·margin of each DSM term at the last ERG tick, by name (None: no ERG tick).
+        last_delta: Δ at that tick (eq. 43: the least term, clipped at 0).
+        repulsions: ‖ρ_rep‖ of each constraint of the navigation field at the final q_v (eq. 15).
+
+    Returns:
+        ``reason`` (one sentence), ``holding`` (the terms with κ·margin ≤ 0: they hold Δ at 0),
+        ``least_term`` (the term that bounds Δ) and ``repelled_by`` (the constraints whose
+        repulsion acts at the final q_v: the navigation field's equilibrium short of q_r).
+    """
+    holding = sorted(name for name, value in (last_terms or {}).items() if value <= 0.0)
+    least = min(last_terms, key=last_terms.__getitem__) if last_terms else None
+    repelled = sorted(name for name, norm in repulsions.items() if norm > REPULSION_ACTING)
+    if method == "erg":
+        parts = []
+        if holding:
+            parts.append(f"Δ = 0: held by {', '.join(holding)} (κ·margin ≤ 0 at the last ERG tick)")
+        elif least is not None:
+            parts.append(f"Δ = {last_delta:.3g}, bounded by {least}")
+        if repelled:
+            parts.append(f"the navigation field's repulsion of {', '.join(repelled)} balances the attraction")
+        reason = "; ".join(parts) or "q_v was still moving towards q_r at the end (the run ended first)"
+    elif method == "cbf_torque":
+        reason = "the torque filter's barriers hold the arm (no q_v: the nominal PD + g is filtered)"
+    elif method == "none":
+        reason = "no safety layer: the robot had not reached q_r by the end (PD + g's own motion)"
+    else:
+        reason = f"safety.method {method} held q_v short of q_r at the end"
+    return {"reason": reason, "holding": holding, "least_term": least, "repelled_by": repelled}

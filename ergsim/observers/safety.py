@@ -191,6 +191,7 @@ class SafetyMetrics:
         self.deltas: list[float] = []
         self.compute_ms: list[float] = []
         self.delta = math.inf  # the latest Δ: q_v is held while it is 0
+        self.last_step: GovernorStep | None = None  # the latest ERG tick (its DSM terms, for end_short)
         self._delta_zero_ticks = 0
         self._max_speed_when_delta_zero = 0.0
         self.moves = ReferenceMoves()  # when q_v moved, for the reflexes' causes
@@ -212,6 +213,7 @@ class SafetyMetrics:
             self.moves.moved(t)
             self._moved_q_v = np.array(step.q_v, dtype=float)
         self.delta = step.delta
+        self.last_step = step
         self.deltas.append(step.delta)
         self.compute_ms.append(step.compute_ms["total"])
         for window in self.windows:

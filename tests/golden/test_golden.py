@@ -39,6 +39,10 @@ TOLERANCE = 1e-12
 #: nested ones by their dotted path.
 ADDED_METRICS = (
     "time_to_reach_s",
+    "reached",
+    "end_short",
+    "final_error.pose_position_m",
+    "final_error.pose_rotation_rad",
     "static_violation_time_s",
     "human.near_time_s",
     "human.near_mean_ee_speed",
@@ -64,6 +68,9 @@ def _without_new_kinds(summary: dict, golden: dict) -> dict:
     """``summary`` without the ``max_violation`` entries of obstacle kinds added since the golden
     runs were recorded (those runs have no such obstacle, so each must be 0) and without the
     metrics (and window metrics) added since."""
+    if "time_to_settle_s" not in golden:
+        # the golden runs' time_to_reach_s was measured to where q_v ends: today's time_to_settle_s
+        summary["time_to_reach_s"] = summary.pop("time_to_settle_s")
     for kind in KINDS:
         if kind not in golden["max_violation"]:
             assert summary["max_violation"].pop(kind) == 0.0, kind

@@ -210,5 +210,7 @@ def test_a_closed_loop_run_keeps_the_wall_and_franka_s_limits(tmp_path):
     assert all(summary["max_violation"][kind] == 0.0 for kind in ("torque", "joint_velocity", "ee_linear_velocity"))
     assert summary["reflexes"] == []
     assert summary["final_error"]["qr_qv"] == 0.0 and summary["final_error"]["qr_q"] > 0.1  # qB is behind the wall
-    assert summary["time_to_reach_s"] is not None and summary["kernel"] is None
+    assert summary["time_to_settle_s"] is not None and summary["kernel"] is None  # at rest short of qB
+    assert summary["time_to_reach_s"] is None and not summary["reached"]
+    assert "torque filter" in summary["end_short"]["reason"]
     assert summary["erg_compute_ms"]["p50"] > 0  # one record per 1 kHz tick
