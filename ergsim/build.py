@@ -43,13 +43,13 @@ from ergsim.erg.constraints import (
 )
 from ergsim.erg.constraints.terminal_limits import LinearisedTail
 from ergsim.erg.native import NativeGovernor, kernel_governor
+from ergsim.keys import dump
 from ergsim.obstacles import KINDS
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
 from ergsim.robot.body import Body
 from ergsim.robot.perturbation import PlantDescription, perturbed_inertials
 from ergsim.safety import SafetyLayer
 from ergsim.scenario import PayloadSpec, PlantSpec, Scenario
-from ergsim.scenario.base import dump
 from ergsim.sim.environment import Environment
 from ergsim.sim.friction import JointFriction
 from ergsim.sim.loop import ClosedLoop

@@ -63,7 +63,7 @@ def parse_methods(text: str) -> list[str]:
         raise ValueError("no method given")
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
-        from ergsim.scenario.base import suggest
+        from ergsim.keys import suggest
 
         raise ValueError(f"unknown method {unknown[0]!r}{suggest(unknown[0], METHODS)}")
     return list(dict.fromkeys(methods))

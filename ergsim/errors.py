@@ -34,7 +34,7 @@ def excerpt(value: object, limit: int = EXCERPT_CHARS) -> str:
     characters: 'time,a,b\\n0.0,0.63…'"``; an integer of 5000 digits -> ``"an integer of 5000
     digits"``; a list or mapping whose ``repr`` is long -> ``"a list of 3000 items:
     [1, 2, …"``. Every message that quotes a value a user gave goes through this (or
-    :func:`ergsim.scenario.base.show`, which uses it), so no message echoes a whole file.
+    :func:`ergsim.keys.show`, which uses it), so no message echoes a whole file.
     """
     if isinstance(value, str | bytes):
         shown = repr(value)

@@ -23,11 +23,10 @@ import numpy as np
 
 from ergsim import checks
 from ergsim.erg.constraints import ObstacleConstraint
+from ergsim.keys import Vector, key, spec
 from ergsim.log import primitives
-from ergsim.obstacles.kind import MeshShape, ObstacleKind, Placement, Primitives
+from ergsim.obstacles.kind import MeshShape, Obstacle, ObstacleKind, Placement, Primitives, Vec3
 from ergsim.robot.model import Configuration
-from ergsim.scenario.base import Vector, key, spec
-from ergsim.scenario.obstacle import Obstacle, Vec3
 
 COLOR = (0.6, 0.5, 0.4, 0.5)
 INFLUENCE_ALPHA = 0.12

@@ -7,11 +7,10 @@ import numpy as np
 from ergsim import checks
 from ergsim.erg.constraints import SegmentObstacleConstraint
 from ergsim.erg.geometry import segment_segment
+from ergsim.keys import Positive, key, spec
 from ergsim.log import primitives
-from ergsim.obstacles.kind import FAR_AWAY, MeshShape, ObstacleKind, Placement, Primitives
+from ergsim.obstacles.kind import FAR_AWAY, MeshShape, Obstacle, ObstacleKind, Placement, Primitives, Vec3
 from ergsim.obstacles.sphere import COLOR, INFLUENCE_ALPHA
-from ergsim.scenario.base import Positive, key, spec
-from ergsim.scenario.obstacle import Obstacle, Vec3
 
 
 class CylinderConstraint(SegmentObstacleConstraint):

@@ -16,10 +16,30 @@ from typing import Any
 import numpy as np
 
 from ergsim.erg.constraints import ObstacleConstraint
+from ergsim.keys import Flag, NonNegative, Positive, Spec, Text, Vector, key, spec
 
 #: Where a person's body part whose markers have never been seen is kept, m (out of every
 #: influence margin).
 FAR_AWAY = np.array([1.0e3, 1.0e3, 1.0e3])
+
+
+#: A point or direction in the robot's base frame, m.
+Vec3 = Vector(3)
+
+ObstacleName = Text(pattern=r"[A-Za-z0-9_-]+", why=" (it is used in expect paths such as min_clearance.<name>)")
+
+
+@spec
+class Obstacle(Spec):
+    """What every static obstacle's scenario entry has, whatever its kind: its ``name`` and how
+    the ERG avoids it (ζ > δ is the constraint's rule, :class:`ergsim.erg.constraints.InfluenceConstraint`)."""
+
+    name: ObstacleName = key("names it in the summary and in expect paths")
+    delta: NonNegative = key("m, static margin δ", kw_only=True)
+    zeta: Positive = key("m, influence distance ζ", kw_only=True)
+    kappa: Positive = key("DSM gain κ", kw_only=True)
+    eta: Positive = key("m, repulsion smoothing η", 0.001, kw_only=True)
+    dsm: Flag = key("whether the obstacle takes part in the DSM (false: repulsion only, Exp. 2)", True, kw_only=True)
 
 
 @dataclass(frozen=True)

@@ -7,10 +7,9 @@ import numpy as np
 from ergsim import checks
 from ergsim.erg.constraints import SegmentObstacleConstraint
 from ergsim.erg.geometry import point_segment
+from ergsim.keys import Positive, key, spec
 from ergsim.log import primitives
-from ergsim.obstacles.kind import FAR_AWAY, MeshShape, ObstacleKind, Placement, Primitives
-from ergsim.scenario.base import Positive, key, spec
-from ergsim.scenario.obstacle import Obstacle, Vec3
+from ergsim.obstacles.kind import FAR_AWAY, MeshShape, Obstacle, ObstacleKind, Placement, Primitives, Vec3
 
 #: Spheres and cylinders, the people's parts included, are drawn translucent orange.
 COLOR = (1.0, 0.55, 0.1, 0.5)

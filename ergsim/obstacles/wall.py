@@ -11,11 +11,10 @@ import pydantic
 
 from ergsim import checks
 from ergsim.erg.constraints import ObstacleConstraint
+from ergsim.keys import KeyPath, Real, frozen_array, key, spec
 from ergsim.log import primitives
-from ergsim.obstacles.kind import MeshShape, ObstacleKind, Placement, Primitives
+from ergsim.obstacles.kind import MeshShape, Obstacle, ObstacleKind, Placement, Primitives, Vec3
 from ergsim.robot.model import Configuration
-from ergsim.scenario.base import Check, KeyPath, Real, Rule, frozen_array, key, spec
-from ergsim.scenario.obstacle import Obstacle, Vec3
 
 #: A wall is drawn as a square plate of this edge (m) and thickness (m), centred on the point of
 #: its plane closest to the robot base.
@@ -96,23 +95,12 @@ class WallSpec(Obstacle):
     d: Real = key("m, offset")
     normal_deg: Real = key("deg, the normal's direction in the base xy plane, instead of normal", None)
 
-    @classmethod
-    def prepare(cls, data: dict[str, Any], check: Check, path: KeyPath | None) -> dict[str, Any]:
-        given = [name for name in ("normal", "normal_deg") if name in data]
-        if len(given) != 1 and path is not None:
-            both = "both normal and normal_deg are given" if given else "neither normal nor normal_deg is given"
-            check.error(path, f"give exactly one of normal (3 values) or normal_deg (degrees): {both}")
-        return data
-
     @pydantic.model_validator(mode="after")
-    def _unit_normal(self, info: pydantic.ValidationInfo) -> WallSpec:
-        """Loaded, ``normal`` becomes the unit normal (kept as it is if unit to 1e-12, so that
-        the resolved scenario reloads to the same bits)."""
-        if info.context is None:
-            return self
+    def _unit_normal(self) -> WallSpec:
+        """``normal`` becomes the unit normal (kept as it is if unit to 1e-12, so that the resolved
+        scenario reloads to the same bits)."""
         if self.normal_deg is not None and self.normal is None:
-            angle = math.radians(self.normal_deg)
-            object.__setattr__(self, "normal", frozen_array([math.cos(angle), math.sin(angle), 0.0]))
+            object.__setattr__(self, "normal", _deg_normal(self.normal_deg))
         elif self.normal is not None and self.normal_deg is None:
             norm = float(np.linalg.norm(self.normal))
             if norm > 1e-9 and abs(norm - 1.0) > 1e-12:
@@ -123,11 +111,20 @@ class WallSpec(Obstacle):
         """``normal`` is not written when it comes from ``normal_deg``."""
         return {k: v for k, v in super().plain(data).items() if not (k == "normal" and self.normal_deg is not None)}
 
-    def problems(self, check: Check) -> Iterator[Rule]:
-        yield from super().problems(check)
-        zero = self.normal is not None and np.linalg.norm(self.normal) < 1e-9
-        if self.ok("normal", "normal_deg") and self.normal_deg is None and zero:
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
+        given = [name for name in ("normal", "normal_deg") if getattr(self, name) is not None]
+        if len(given) == 2 and np.allclose(self.normal, _deg_normal(self.normal_deg), rtol=0.0, atol=1e-12):
+            given = ["normal_deg"]  # the normal is the one normal_deg gives (validated again)
+        if len(given) != 1:
+            both = "both normal and normal_deg are given" if given else "neither normal nor normal_deg is given"
+            yield (), f"give exactly one of normal (3 values) or normal_deg (degrees): {both}"
+        elif self.normal_deg is None and np.linalg.norm(self.normal) < 1e-9:
             yield ("normal",), "must be a non-zero vector, got [0, 0, 0]"
+
+
+def _deg_normal(degrees: float) -> np.ndarray:
+    angle = math.radians(degrees)
+    return frozen_array([math.cos(angle), math.sin(angle), 0.0])
 
 
 def build(spec: WallSpec, body=None) -> WallConstraint:

@@ -24,8 +24,8 @@ FAILED = ("failed", "timed_out", "interrupted")
 
 def axis_unit(column: str) -> str:
     """The unit of a sweep axis (a scenario key path) or of a metric column; "" if none."""
+    from ergsim.keys import key_unit
     from ergsim.scenario import ScenarioError
-    from ergsim.scenario.base import key_unit
     from ergsim.scenario.loader import parse_key_path
     from ergsim.scenario.schema import Document
     from ergsim.summary import column_unit

@@ -6,9 +6,8 @@ Includes are deep-merged underneath the including file, ``--set`` overrides go o
 key is checked and every problem is reported with its file, line and key path
 (:class:`ScenarioError`); warnings are kept in ``Scenario.warnings``.
 
-The names below are imported on first use, so that a module needing only the scenario's
-building blocks (:mod:`ergsim.scenario.base`, :mod:`ergsim.scenario.obstacle`: the obstacle
-kinds do) does not load the whole schema.
+The names below are imported on first use, so that a module needing only the messages
+(:mod:`ergsim.scenario.errors`) does not load the whole schema.
 """
 
 from __future__ import annotations
@@ -32,7 +31,7 @@ _WHERE = {
     "PoseReferenceSpec": "motion",
     "TraceSpec": "motion",
     "ErgSpec": "schema",
-    "Expectation": "schema",
+    "Expectation": "expect",
     "JointStep": "schema",
     "LimitsSpec": "schema",
     "ObstaclesSpec": "schema",
@@ -78,6 +77,7 @@ __all__ = [
 
 if TYPE_CHECKING:
     from ergsim.scenario.errors import Problem, ScenarioError
+    from ergsim.scenario.expect import Expectation
     from ergsim.scenario.loader import (
         ScenarioBase,
         load_scenario,
@@ -97,7 +97,6 @@ if TYPE_CHECKING:
     from ergsim.scenario.plant import PlantSpec
     from ergsim.scenario.schema import (
         ErgSpec,
-        Expectation,
         JointStep,
         LimitsSpec,
         ObstaclesSpec,

@@ -20,7 +20,7 @@ import yaml
 
 from ergsim import files
 from ergsim.errors import excerpt, shorten
-from ergsim.scenario.base import plural, show
+from ergsim.keys import plural, show
 from ergsim.scenario.errors import (
     OVERRIDE_FILE,
     KeyPath,
@@ -31,7 +31,8 @@ from ergsim.scenario.errors import (
     ScenarioError,
     format_key,
 )
-from ergsim.scenario.schema import Scenario, build_scenario
+from ergsim.scenario.schema import Scenario
+from ergsim.scenario.semantic import build_scenario
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 _MAP_TAG = "tag:yaml.org,2002:map"

@@ -29,8 +29,8 @@ reference:
     ik: {iterations: 20, damping: 0.001}
 ```
 
-Traces are read while the scenario is validated (a bad trace is bad input: exit 2 naming the
-file and the marker) and cached, so a run does not read them again.
+Traces are read once, by the semantic pass of validation (a bad trace is bad input: exit 2
+naming the file and the marker), and cached, so a run does not read them again.
 """
 
 from __future__ import annotations
@@ -43,20 +43,19 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar
 
 import numpy as np
-from pydantic import PlainSerializer
+from pydantic import PlainValidator
 
 from ergsim.errors import excerpt
-from ergsim.rotations import rotation_from_rpy_deg
-from ergsim.scenario.base import (
-    Check,
+from ergsim.keys import (
     Flag,
     Integer,
     Items,
+    KeyPath,
+    Names,
     NonNegative,
     Number,
     Positive,
     Real,
-    Rule,
     Spec,
     Text,
     Vector,
@@ -64,13 +63,9 @@ from ergsim.scenario.base import (
     fmt,
     frozen_array,
     key,
-    leaf,
-    show,
     spec,
-    suggest,
-    valid,
 )
-from ergsim.scenario.errors import OVERRIDE_FILE, KeyPath
+from ergsim.rotations import rotation_from_rpy_deg
 
 Vec3 = Vector(3)
 
@@ -132,7 +127,9 @@ class TraceSpec(Spec):
     c3d: Text() = key("a C3D file (Vicon Nexus export), relative to the file that says it", None)
     keyframes: Items(MarkerKeyframe) = key("marker positions at times, minimum-jerk in between", None)
     units: Text(choices=("m", "mm")) = key("csv only: the units of the file (a C3D file says its own)", "m")
-    markers: Annotated[dict[str, str], leaf(_labels)] = key("scenario name: file label (none: the file's)", None)
+    markers: Annotated[dict[str, str], PlainValidator(_labels)] = key(
+        "scenario name: file label (none: the file's)", None
+    )
     frame: FrameSpec = key("the capture frame -> robot base", {})
     max_gap: NonNegative = key("s an occluded marker is held before it is lost", 0.1)
     speed: Positive = key("playback speed: 2 plays the trace twice as fast (its times halved), 0.5 half as fast", 1.0)
@@ -164,36 +161,9 @@ class TraceSpec(Spec):
         """The trace in the robot base frame (a :class:`ergsim.human.MarkerTrace`), cached."""
         return _load_trace(self)
 
-    @classmethod
-    def prepare(cls, data: dict[str, Any], check: Check, path: KeyPath | None) -> dict[str, Any]:
-        """File names become absolute, relative to the file that gives them (--set: the working folder)."""
-        check.trace = None  # until this trace is read
-        for kind in ("csv", "c3d"):
-            if path is not None and isinstance(data.get(kind), str):
-                file, _ = check.where((*path, kind))
-                folder = Path(file).parent if file and file != OVERRIDE_FILE else Path.cwd()
-                data = {**data, kind: str(Path(os.path.normpath(folder / data[kind])).absolute())}
-        return data
-
-    def problems(self, check: Check) -> Iterator[Rule]:
-        from ergsim.human import TraceError
-
-        if not self.ok("csv", "c3d", "keyframes", "units", "markers", "frame"):
-            return
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if len(self.given) != 1:
             yield (), f"give exactly one of csv, c3d or keyframes (given: {', '.join(self.given) or 'none'})"
-            return
-        try:
-            trace = self.load()
-        except TraceError as error:
-            yield (self.kind,), str(error)
-            return
-        if check.duration is not None and trace.end_time < check.duration - 1e-9:
-            end, duration = fmt(trace.end_time), fmt(check.duration)
-            played = f" played at speed {fmt(self.speed)}" if self.ok("speed") and self.speed != 1.0 else ""
-            yield (self.kind,), f"the trace{played} ends at {end} s, before the end of the run (duration {duration} s)"
-        else:
-            check.trace = trace  # for the markers of the body parts or the plate
 
 
 @functools.lru_cache(maxsize=32)
@@ -228,15 +198,6 @@ def _load_trace(spec: TraceSpec):
     return trace.transformed(spec.rotation, spec.translation).played_at(spec.speed)
 
 
-def _absent(check: Check, markers: dict[KeyPath, str]) -> Iterator[Rule]:
-    """The markers (at their key paths) that are not in the trace just read (none read: a
-    problem of the trace, reported already)."""
-    present = () if check.trace is None else check.trace.markers
-    for where, marker in markers.items() if check.trace is not None else ():
-        if marker not in present:
-            yield where, f"marker {excerpt(marker)} is not in the trace{suggest(marker, list(present))}"
-
-
 # --------------------------------------------------------------------------------------------
 # Humans
 # --------------------------------------------------------------------------------------------
@@ -260,12 +221,8 @@ class BodyPart(Spec):
     def markers(self) -> tuple[str, ...]:
         return tuple(getattr(self, name) for name in self.MARKERS)
 
-    def problems(self, check: Check) -> Iterator[Rule]:
-        if self.ok("delta", "zeta") and not self.zeta > self.delta:
-            yield ("zeta",), f"must exceed delta ({fmt(self.delta)} m), got {fmt(self.zeta)}"
-        if self.ok(*self.MARKERS):
-            yield from _absent(check, {(name,): getattr(self, name) for name in self.MARKERS})
-        if len(self.MARKERS) == 2 and self.ok(*self.MARKERS) and self.markers[0] == self.markers[1]:
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
+        if len(self.MARKERS) == 2 and self.markers[0] == self.markers[1]:
             first, second = self.MARKERS
             yield (
                 (second,),
@@ -327,6 +284,7 @@ class HumanPartSpec:
 
 
 PARTS = ("head", "upper_arm", "lower_arm")
+PART_SPECS = {"head": HeadSpec, "upper_arm": UpperArmSpec, "lower_arm": LowerArmSpec}
 HumanName = Text(pattern=r"[A-Za-z0-9-]+", why=" (it prefixes the obstacle names <human>_<part>)")
 
 
@@ -346,23 +304,8 @@ class HumanSpec(Spec):
         blocks = {name: getattr(self, name) for name in PARTS}
         return tuple(HumanPartSpec(f"{self.name}_{name}", name, block) for name, block in blocks.items() if block)
 
-    @classmethod
-    def prepare(cls, data: dict[str, Any], check: Check, path: KeyPath | None) -> dict[str, Any]:
-        """Body parts are obstacles: their names (of the parts given) are unique among all."""
-        check.trace = None  # until this person's trace is read
-        name = valid(cls, "name", data.get("name"))
-        for part in PARTS if name is not None and path is not None else ():
-            if isinstance(data.get(part), dict) and f"{name}_{part}" in check.names:
-                check.error(
-                    (*path, "name"), f"obstacle name {excerpt(f'{name}_{part}')} (human {excerpt(name)}) is taken"
-                )
-            elif isinstance(data.get(part), dict):
-                check.names.append(f"{name}_{part}")
-                check.perceived.append(f"{name}_{part}")
-        return data
-
-    def problems(self, check: Check) -> Iterator[Rule]:
-        if self.ok(*PARTS) and not any(getattr(self, name) for name in PARTS):
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
+        if not any(getattr(self, name) for name in PARTS):
             yield (), "give at least one body part: head, upper_arm or lower_arm"
 
 
@@ -380,29 +323,18 @@ class PerceptionSpec(Spec):
     dropout: Number(ge=0, lt=1, why=" (a probability)") = key("probability that a whole sample is lost", 0.0)
 
 
-def _marker_names(value: object) -> tuple[str, ...]:
-    if not isinstance(value, list) or len(value) < 3 or not all(isinstance(m, str) for m in value):
-        fail(f"expected a list of at least 3 marker names, got {show(value)}")
-    return tuple(value)
-
-
-MarkerNames = Annotated[tuple[str, ...], leaf(_marker_names), PlainSerializer(lambda names: list(names))]
-
-
 @spec
 class PlateSpec(Spec):
     """A hand-held plate of ≥ 3 markers whose pose, ``offset`` m along its normal (oriented
     towards ``up``), is the end-effector reference (paper Sec. V-D2: 25 cm)."""
 
     trace: TraceSpec = key("where the plate's markers are")
-    markers: MarkerNames = key("at least 3 marker names on the plate")
+    markers: Names(3, "marker names") = key("at least 3 marker names on the plate")
     offset: Real = key("m along the plate normal", 0.25)
     up: Vec3 = key("the side the plate normal points to (base frame)", (0.0, 0.0, 1.0))
 
-    def problems(self, check: Check) -> Iterator[Rule]:
-        if self.ok("trace", "markers"):
-            yield from _absent(check, {("markers", j): name for j, name in enumerate(self.markers)})
-        if self.ok("up") and np.linalg.norm(self.up) < 1e-9:
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
+        if np.linalg.norm(self.up) < 1e-9:
             yield ("up",), "must be a non-zero vector"
 
 
@@ -448,10 +380,8 @@ class PoseReferenceSpec(Spec):
     def ik_damping(self) -> float:
         return self.ik.damping
 
-    def problems(self, check: Check) -> Iterator[Rule]:
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
         given = [name for name in ("keyframes", "plate") if getattr(self, name) is not None]
-        if not self.ok("keyframes", "plate"):
-            return
         if len(given) != 1:
             yield (), f"give exactly one of keyframes or plate (given: {', '.join(given) or 'none'})"
         elif self.keyframes is not None:

@@ -29,27 +29,14 @@ model").
 from __future__ import annotations
 
 import copy
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
+import pydantic
 
-from ergsim.scenario.base import (
-    Check,
-    Flag,
-    Integer,
-    NonNegative,
-    Number,
-    Positive,
-    Rule,
-    Spec,
-    Text,
-    Vector,
-    key,
-    spec,
-)
-from ergsim.scenario.errors import KeyPath
-from ergsim.scenario.obstacle import Vec3
+from ergsim.keys import Flag, Integer, NonNegative, Number, Positive, Spec, Text, Vector, key, spec
+
+Vec3 = Vector(3)
 
 FRICTION_MODELS = ("none", "gaz2019")
 DQ_SOURCES = ("true_state", "finite_difference")
@@ -87,11 +74,10 @@ class FrictionSpec(Spec):
     phi3: Vector(7) = key("rad/s, per joint, instead of Gaz et al.'s φ3", None)
     viscous: Vector(7, ge=0) = key("Nm s/rad, viscous damping per joint", (0.0,) * 7)
 
-    def problems(self, check: Check) -> Iterator[Rule]:
-        if self.ok("model") and self.model == "none":
-            for name in ("phi1", "phi2", "phi3"):
-                if self.ok(name) and getattr(self, name) is not None:
-                    yield (name,), "has no effect with model: none (write model: gaz2019)", "warning"
+    @property
+    def unused(self) -> tuple[str, ...]:
+        """The keys given that have no effect (φ with ``model: none``): a warning each."""
+        return tuple(n for n in ("phi1", "phi2", "phi3") if self.model == "none" and getattr(self, n) is not None)
 
     @property
     def active(self) -> bool:
@@ -164,16 +150,16 @@ class PlantSpec(Spec):
     torque_interface: TorqueInterfaceSpec = key("libfranka's filter and rate limit, delay, lost packets", {})
     sensing: SensingSpec = key("measurement noise, quantisation, q̇ from q", {})
 
+    @pydantic.model_validator(mode="before")
     @classmethod
-    def prepare(cls, data: dict[str, Any], check: Check, path: KeyPath | None) -> dict[str, Any]:
+    def _preset(cls, data: Any) -> Any:
         """The preset's sections under the given ones; ``friction: gaz2019`` for ``{model: gaz2019}``."""
+        if not isinstance(data, dict):
+            return data
         preset = data.get("preset", "ideal")
-        for name, section in PRESETS.get(preset, {}).items() if isinstance(preset, str) else ():
-            data.setdefault(name, copy.deepcopy(section))
+        data = {**copy.deepcopy(PRESETS.get(preset, {}) if isinstance(preset, str) else {}), **data}
         if isinstance(data.get("friction"), str):
             data["friction"] = {"model": data["friction"]}
-            if path is not None:
-                check.paths[id(data["friction"])] = (*path, "friction")
         return data
 
     @property

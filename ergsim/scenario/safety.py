@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-from ergsim.scenario.base import Check, Flag, Integer, Number, Positive, Rule, Spec, Text, key, spec
+from ergsim.keys import Flag, Integer, KeyPath, Number, Positive, Spec, Text, key, spec
 
 #: The safety layers a scenario can choose (:data:`ergsim.safety.METHODS` builds them).
 METHODS = ("erg", "nf_only", "ssm", "cbf", "cbf_torque", "none")
@@ -90,8 +90,8 @@ class CBFTorqueSpec(Spec):
         "proxsuite's iteration limit per QP (not solved: the relaxed QP's least-violation torque)", 100
     )
 
-    def problems(self, check: Check) -> Iterator[Rule]:
-        if self.ok("alpha1") and self.ok("alpha0") and self.alpha1**2 < 4.0 * self.alpha0:
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
+        if self.alpha1**2 < 4.0 * self.alpha0:
             yield (
                 ("alpha0",),
                 f"must be at most alpha1²/4 = {self.alpha1**2 / 4:g} (got {self.alpha0:g}): with complex roots "
@@ -113,8 +113,8 @@ class SafetySpec(Spec):
     cbf: CBFSpec = key("the CBF-QP filter", {})
     cbf_torque: CBFTorqueSpec = key("the torque-level CBF filter", {})
 
-    def problems(self, check: Check) -> Iterator[Rule]:
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
         for name in ("speed_scale", "acceleration_scale"):
             value = getattr(self, name)
-            if self.ok(name) and value is not None and value > 1.0:
+            if value > 1.0:
                 yield (name,), f"must be at most 1 (a share of Franka's limits), got {value:g}"

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ergsim.errors import excerpt
-from ergsim.scenario.base import suggest
+from ergsim.keys import suggest
 from ergsim.scenario.errors import KeyPath, Problem, ScenarioError, bounded, in_file_order
 from ergsim.sweep.spec import SweepSpec
 

@@ -45,7 +45,7 @@ import numpy as np
 
 from ergsim import files
 from ergsim.errors import excerpt, shorten
-from ergsim.scenario.base import fmt, plural, show, suggest
+from ergsim.keys import fmt, plural, show, suggest
 from ergsim.scenario.errors import KeyPath, Location, Problem, Report, ScenarioError
 
 LOG_POLICIES = ("none", "failed", "all")

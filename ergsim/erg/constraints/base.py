@@ -65,14 +65,18 @@ class InfluenceConstraint(Constraint):
         super().__init__(name, kappa, dsm)
         self.delta = checks.nonnegative(f"{name}.delta", delta)
         self.zeta = checks.positive(f"{name}.zeta", zeta)
-        if self.zeta <= self.delta:
-            raise ParameterError(
-                f"{name}.zeta", f"must exceed delta ({self.delta} {self.unit}), got {self.zeta} {self.unit}"
-            )
+        check_margins(name, self.delta, self.zeta, self.unit)
 
     def _amplitude(self, distance: np.ndarray) -> np.ndarray:
         """max((ζ − distance) / (ζ − δ), 0) of eqs. (16), (21), (25), (29): 1 at δ, 0 from ζ on."""
         return np.maximum((self.zeta - distance) / (self.zeta - self.delta), 0.0)
+
+
+def check_margins(name: str, delta: float, zeta: float, unit: str) -> None:
+    """The rule of every influence margin: ζ > δ (in ``unit``); raises ParameterError naming ``<name>.zeta``.
+    The scenario's validation asks it too, of each obstacle, body part and the joint range."""
+    if not zeta > delta:
+        raise ParameterError(f"{name}.zeta", f"must exceed delta ({delta:g} {unit}), got {zeta:g}")
 
 
 class ObstacleConstraint(InfluenceConstraint):

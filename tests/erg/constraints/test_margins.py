@@ -124,7 +124,7 @@ def test_margins_are_negative_when_the_prediction_crosses(limits):
         (lambda: WallConstraint("wall", [1, 0, 0], 0.5, 100, 0.3, 0.25), r"^wall.zeta: must exceed delta \(0.3 m\)"),
         (
             lambda: JointPositionConstraint(-np.ones(7), np.ones(7), 115, 0.2, 0.15),
-            r"^joint_position.zeta: must exceed delta \(0.2 rad\), got 0.15 rad",
+            r"^joint_position.zeta: must exceed delta \(0.2 rad\), got 0.15$",
         ),
         (lambda: WallConstraint("wall", [1, 0, 0], float("nan"), 100, 0.01, 0.25), r"^wall.d: must be finite"),
         (lambda: TerminalEnergyConstraint(-12.0, 7.5), r"^terminal_energy.e_term: must be > 0"),

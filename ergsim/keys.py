@@ -1,0 +1,445 @@
+"""The keys of ergsim's YAML files as plain pydantic v2 types, and the messages of their errors.
+
+A section of a file is a frozen pydantic dataclass deriving from :class:`Spec` (decorate it
+with :data:`spec`): unknown keys forbidden, each key one field declared once with a type from
+here (strict: a string is not a number, a boolean not an integer; its bounds are pydantic's
+``Field`` constraints) and :func:`key` (its description, unit first, and its default). A rule
+across the keys of one section is its :meth:`Spec.rules`, run by pydantic after the keys are
+valid. Objects built in code are validated as loaded ones are.
+
+:func:`problems` turns a :class:`pydantic.ValidationError` into (key path, message) pairs as
+users read them (``must be > 0, got -0.1``, ``unknown key 'kapa'; did you mean 'kappa'?``).
+This module imports nothing of ergsim but its messages' helpers, so that the obstacle kinds
+can declare their scenario entries with it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import re
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Annotated, Any, ClassVar, Literal, get_args
+
+import numpy as np
+import pydantic
+from pydantic import AfterValidator, BeforeValidator, Field, PlainSerializer, Strict, TypeAdapter, ValidationError
+from pydantic_core import InitErrorDetails, PydanticCustomError
+
+from ergsim.errors import excerpt, listing
+
+KeyPath = tuple[str | int, ...]
+"""A path into a document: mapping keys (str) and list indices (int)."""
+
+spec = pydantic.dataclasses.dataclass(frozen=True, eq=False, config=pydantic.ConfigDict(extra="forbid"))
+"""The decorator of a section: a frozen pydantic dataclass, unknown keys forbidden."""
+
+# --------------------------------------------------------------------------------------------
+# How messages write values
+# --------------------------------------------------------------------------------------------
+
+
+def show(value: object) -> str:
+    """A value as a message quotes it: YAML spelling for null and booleans, lists and mappings by
+    their kind, anything else as :func:`ergsim.errors.excerpt` quotes it."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, list | tuple):
+        return f"a list of {plural(len(value), 'item')}"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return excerpt(value)
+
+
+def plural(count: int, noun: str) -> str:
+    """``"1 item"``, ``"3 items"``."""
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
+
+
+def fmt(number: float) -> str:
+    """A number as a message writes it: ``1000``, ``0.01``, ``-0.1``."""
+    return f"{number:g}"
+
+
+def suggest(word: str, candidates: Sequence[str]) -> str:
+    """``"; did you mean 'kappa'?"`` from close matches (difflib), else the list of candidates."""
+    close = difflib.get_close_matches(word, list(candidates), n=3, cutoff=0.6)
+    if close:
+        quoted = [repr(c) for c in close]
+        options = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+        return f"; did you mean {options}?"
+    return "; expected one of: " + listing(candidates, quote=False) if candidates else ""
+
+
+def frozen_array(values: Sequence[float] | np.ndarray) -> np.ndarray:
+    """A read-only float array (the scenario objects are immutable)."""
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+def fail(message: str) -> Any:
+    """Reject a value with ``message`` (as the user reads it), from a validator."""
+    raise PydanticCustomError("scenario", message)  # no context: the message is not a template
+
+
+# --------------------------------------------------------------------------------------------
+# Types of values
+# --------------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class Why:
+    """Metadata of a type: why its upper bound or pattern is what it is, for the message."""
+
+    text: str
+
+
+def Number(*, gt: float | None = None, ge: float | None = None, lt: float | None = None, why: str = "") -> Any:
+    """A finite number (a float; an integer is one, a boolean is not) above ``gt``, at least
+    ``ge``, below ``lt`` (``why`` says why)."""
+    return Annotated[float, Strict(), Field(gt=gt, ge=ge, lt=lt, allow_inf_nan=False), Why(why)]
+
+
+Real = Number()
+Positive = Number(gt=0)
+NonNegative = Number(ge=0)
+
+
+def Integer(*, ge: int | None = None, le: int | None = None, why: str = "") -> Any:
+    """A whole number (not a float or a boolean), at least ``ge``, at most ``le`` (``why`` says why)."""
+    return Annotated[int, Strict(), Field(ge=ge, le=le), Why(why)]
+
+
+Flag = Annotated[bool, Strict()]
+"""``true`` or ``false``."""
+
+
+def Text(*, choices: Sequence[str] = (), pattern: str | None = None, why: str = "") -> Any:
+    """A string, one of ``choices`` or matching ``pattern`` as a whole (``why`` says why)."""
+    if choices:
+        return Literal[tuple(choices)]
+    return Annotated[str, Strict(), Field(pattern=None if pattern is None else f"^(?:{pattern})$"), Why(why)]
+
+
+def _as_list(value: Any) -> Any:
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+@dataclasses.dataclass(frozen=True)
+class Length:
+    """Metadata of a vector: the lengths it may have (a 7-vector's messages name the joint)."""
+
+    lengths: tuple[int, ...]
+
+
+def _length(lengths: tuple[int, ...]) -> Callable[[list], np.ndarray]:
+    def check(values: list) -> np.ndarray:
+        if len(values) not in lengths:
+            fail(f"expected {' or '.join(map(str, lengths))} values, got {len(values)}")
+        return frozen_array(values)
+
+    return check
+
+
+def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float | None = None) -> Any:
+    """A list of finite numbers of a given length (or one of several), as a read-only float array
+    (written back as a list); ``gt``, ``ge`` bound every entry."""
+    lengths = (length,) if isinstance(length, int) else tuple(length)
+    item = Annotated[float, Strict(), Field(gt=gt, ge=ge, allow_inf_nan=False)]
+    return Annotated[
+        list[item],
+        BeforeValidator(_as_list),
+        AfterValidator(_length(lengths)),
+        PlainSerializer(lambda array: np.asarray(array).tolist()),
+        Length(lengths),
+    ]
+
+
+def Items(item: type) -> Any:
+    """A list of mappings, each a section ``item``; a tuple of them."""
+    return Annotated[tuple[item, ...], BeforeValidator(lambda v: v if isinstance(v, list | tuple) else fail(_list(v)))]
+
+
+def _list(value: object) -> str:
+    return f"expected a list, got {show(value)}"
+
+
+def Names(minimum: int = 1, what: str = "names") -> Any:
+    """A list of at least ``minimum`` strings, as a tuple (a single string is not one)."""
+
+    def check(value: object) -> tuple[str, ...]:
+        if not isinstance(value, list | tuple) or len(value) < minimum or not all(isinstance(v, str) for v in value):
+            fail(f"expected a list of at least {minimum} {what}, got {show(value)}")
+        return tuple(value)
+
+    return Annotated[tuple[str, ...], pydantic.PlainValidator(check), PlainSerializer(list)]
+
+
+# --------------------------------------------------------------------------------------------
+# Keys and sections
+# --------------------------------------------------------------------------------------------
+
+REQUIRED: Any = object()
+
+
+def key(description: str, default: Any = REQUIRED, *, hint: str = "", **kw: Any) -> Any:
+    """A key of a section: its ``description`` (unit first: "m, static margin δ") and ``default``
+    (absent: required; ``None``: optional, and left out of the resolved document when absent);
+    a required key's "missing" message ends with ``hint``; ``kw``: more of pydantic's ``Field``."""
+    if default is REQUIRED:
+        return Field(description=description, json_schema_extra={"hint": hint} if hint else None, **kw)
+    return Field(default, description=description, validate_default=default is not None, **kw)
+
+
+def optional(description: str, *, hint: str = "", **kw: Any) -> Any:
+    """A key required only when its section is switched on (:meth:`Spec.demanded`): None when
+    absent, left out of the resolved document."""
+    return Field(None, description=description, json_schema_extra={"hint": hint, "demanded": True}, **kw)
+
+
+def equal(a: object, b: object) -> bool:
+    """``a == b``, with numpy arrays (also inside tuples) compared by shape and value."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.shape == b.shape and np.array_equal(a, b)
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(equal(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
+class Spec:
+    """The base of every section (decorate with :data:`spec`): equality by value, its rules, its
+    plain form for the resolved document (absent optional keys left out)."""
+
+    __hash__ = None  # type: ignore[assignment]
+    nullable: ClassVar[tuple[str, ...]] = ()
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return all(equal(getattr(self, f.name), getattr(other, f.name)) for f in dataclasses.fields(self))  # type: ignore[arg-type]
+
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
+        """What is wrong across the keys of this section (all valid by now), at key paths below it."""
+        return iter(())
+
+    @pydantic.model_validator(mode="after")
+    def _rules(self) -> Any:
+        found = [
+            InitErrorDetails(type=PydanticCustomError("rule", message), loc=path, input=None)
+            for path, message in self.rules()
+        ]
+        if found:
+            raise ValidationError.from_exception_data(type(self).__name__, found)
+        return self
+
+    def plain(self, data: dict[str, Any]) -> dict[str, Any]:
+        """This section in the resolved document, from pydantic's ``data``: absent keys that do not
+        accept null are left out."""
+        fields = type(self).__pydantic_fields__
+
+        def null(info: Any) -> bool:
+            return type(None) in get_args(info.annotation) and not _extra(info).get("demanded")
+
+        return {n: v for n, v in data.items() if v is not None or null(fields[n])}
+
+    @pydantic.model_serializer(mode="wrap")
+    def _plain(self, handler: Callable[[Any], dict[str, Any]]) -> dict[str, Any] | None:
+        return None if self is None else self.plain(handler(self))  # None: an absent optional section
+
+
+def dump(value: Spec) -> dict[str, Any]:
+    """A section as plain data: mappings, lists, strings, numbers, booleans, None."""
+    return TypeAdapter(type(value)).dump_python(value, mode="json")
+
+
+class Missing:
+    """Stands in for a demanded key that is not given (:func:`optional`): its error says it is missing."""
+
+
+MISSING = Missing()
+
+
+class NotTaken:
+    """Stands in for a key that its place does not take (of a section shared by several keys,
+    the ERG's terms): its error says it is unknown, with the keys it does take."""
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.names = list(names)
+
+
+def demand(cls: type, data: Any) -> Any:
+    """``data`` with :data:`MISSING` for each absent key of ``cls`` declared :func:`optional`."""
+    if not isinstance(data, dict):
+        return data
+    absent = [n for n, f in cls.__pydantic_fields__.items() if _extra(f).get("demanded") and n not in data]
+    return {**data, **dict.fromkeys(absent, MISSING)}
+
+
+def _extra(info: Any) -> dict[str, Any]:
+    return info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+
+
+# --------------------------------------------------------------------------------------------
+# Validation and its messages
+# --------------------------------------------------------------------------------------------
+
+
+def validate(annotation: Any, data: Any) -> tuple[Any, list[tuple[KeyPath, str, int]]]:
+    """``data`` validated as ``annotation``: (the value or None, every problem as (key path,
+    message, rank)). The rank orders the problems of one place as users read them: unknown keys
+    (0, a section's before those inside it), then bad values (1), then the rules across keys (2)."""
+    try:
+        return _adapter(annotation).validate_python(data), []
+    except ValidationError as error:
+        return None, problems(annotation, error)
+
+
+_ADAPTERS: dict[Any, TypeAdapter] = {}
+
+
+def _adapter(annotation: Any) -> TypeAdapter:
+    """pydantic's validator of ``annotation``, built once (if it is hashable)."""
+    try:
+        return _ADAPTERS[annotation]
+    except KeyError:
+        return _ADAPTERS.setdefault(annotation, TypeAdapter(annotation))
+    except TypeError:
+        return TypeAdapter(annotation)
+
+
+def problems(root: Any, error: ValidationError) -> list[tuple[KeyPath, str, int]]:
+    """Pydantic's errors of validating ``root`` as (key path, message as the user reads it, rank)."""
+    found = [(tuple(e["loc"]), message(root, e), _rank(e)) for e in error.errors(include_url=False)]
+    return sorted(found, key=lambda problem: (problem[2], len(problem[0]) if problem[2] == 0 else 0))
+
+
+def _rank(error: Any) -> int:
+    if error["type"] in ("unexpected_keyword_argument", "extra_forbidden") or isinstance(error.get("input"), NotTaken):
+        return 0
+    return 2 if error["type"] == "rule" else 1
+
+
+def message(root: Any, error: Any) -> str:
+    """One of pydantic's errors, as the user reads it."""
+    kind, loc, value, ctx = error["type"], tuple(error["loc"]), error.get("input"), error.get("ctx") or {}
+    owner, info, index = field_at(root, loc)
+    extra = _extra(info) if info is not None else {}
+    meta = _metadata(info) if info is not None else _metadata(root)
+    why = next((m.text for m in meta if isinstance(m, Why)), "")
+    length = next((m.lengths for m in meta if isinstance(m, Length)), ())
+    if isinstance(value, Missing) or kind == "missing":
+        return f"required key is missing{extra.get('hint', '')}"
+    if isinstance(value, NotTaken):
+        return f"unknown key {excerpt(loc[-1])}{suggest(str(loc[-1]), value.names)}"
+    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        owner, _, _ = field_at(root, loc[:-1], section=True)
+        names = list(getattr(owner, "__pydantic_fields__", {}))
+        return f"unknown key {excerpt(loc[-1])}{suggest(str(loc[-1]), names)}"
+    if kind in ("dataclass_type", "dataclass_exact_type", "dict_type", "model_type"):
+        return f"expected a mapping, got {show(value)}"
+    if kind in ("list_type", "tuple_type"):
+        expected = " or ".join(map(str, length))
+        return f"expected a list of {expected} numbers, got {show(value)}" if length else _list(value)
+    text = _TEXTS.get(kind)
+    got = excerpt(value) if isinstance(value, int) and not isinstance(value, bool) else show(value)
+    if kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
+        text = f"number too large, got {excerpt(value)}"
+    elif text is not None:
+        bound = {k: fmt(v) if isinstance(v, float) else v for k, v in ctx.items()}
+        if "pattern" in bound:
+            bound["pattern"] = str(bound["pattern"]).removeprefix("^(?:").removesuffix(")$")
+        text = text.format(**bound, why=why, got=got, choices=str(ctx.get("expected", "")).replace(", ", " or "))
+    else:
+        text = error["msg"]
+    if length == (7,) and index is not None and kind != "rule":
+        text += f" (joint {index + 1})"
+    return text
+
+
+_TEXTS = {
+    "float_type": "expected a number, got {got}",
+    "finite_number": "must be finite, got {got}",
+    "greater_than": "must be > {gt}, got {got}",
+    "greater_than_equal": "must be >= {ge}, got {got}",
+    "less_than": "must be < {lt}{why}, got {got}",
+    "less_than_equal": "must be <= {le}{why}, got {got}",
+    "int_type": "expected an integer, got {got}",
+    "int_from_float": "expected an integer, got {got}",
+    "bool_type": "expected true or false, got {got}",
+    "string_type": "expected a string, got {got}",
+    "literal_error": "must be {choices}, got {got}",
+    "string_pattern_mismatch": "must match {pattern}{why}, got {got}",
+}
+
+
+def _metadata(where: Any) -> list[Any]:
+    """The metadata of a field (or an annotation), also that of the types it is made of."""
+    found = list(getattr(where, "metadata", ()) or ())
+    stack = [getattr(where, "annotation", where)]
+    while stack:
+        item = stack.pop()
+        found.extend(getattr(item, "__metadata__", ()))
+        if section_of(item) is None:
+            stack.extend(arg for arg in get_args(item) if arg is not Ellipsis and not isinstance(arg, str | int))
+    return found
+
+
+def field_at(root: Any, loc: KeyPath, section: bool = False) -> tuple[Any, Any, int | None]:
+    """(the section, the field, the list index after it) that ``loc`` points at below ``root``;
+    ``section``: the section ``loc`` itself is (its field None)."""
+    cls, info, index = section_of(root), None, None
+    for part in loc:
+        if isinstance(part, int):
+            index = part
+            continue
+        fields = getattr(cls, "__pydantic_fields__", None) or {}
+        if part not in fields:
+            return (cls, None, None) if not section else (None, None, None)
+        info, index = fields[part], None
+        cls = section_of(info.annotation) or cls
+    if section:
+        return cls, None, None
+    return cls, info, index
+
+
+def section_of(annotation: Any) -> Any:
+    """The section class an annotation holds (through Annotated, Optional and tuples), or None."""
+    stack = [annotation]
+    while stack:
+        item = stack.pop()
+        if getattr(item, "__pydantic_fields__", None) is not None and isinstance(item, type):
+            return item
+        stack.extend(arg for arg in get_args(item) if arg is not Ellipsis)
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# What a key is (plot labels, sweep tables, the reference)
+# --------------------------------------------------------------------------------------------
+
+_UNIT = re.compile(r"(?:[A-Za-zμ°²³/·*^0-9]+)")
+
+
+def describe_key(root: type, path: KeyPath) -> str | None:
+    """The description of the key at ``path`` below the section ``root`` (list indices are
+    skipped), as declared with :func:`key`; None if there is no such key."""
+    if not path or not any(isinstance(p, str) for p in path):
+        return None
+    _, info, _ = field_at(root, path)
+    last = [p for p in path if isinstance(p, str)][-1]
+    owner, _, _ = field_at(root, path[: max(i for i, p in enumerate(path) if isinstance(p, str))], section=True)
+    if info is None or owner is None or last not in owner.__pydantic_fields__:
+        return None
+    return info.description
+
+
+def key_unit(root: type, path: KeyPath) -> str:
+    """The unit of a key (``"m"`` for ``obstacles.walls[0].zeta``): what its description says
+    before the first comma, when that is a unit; "" when it has none."""
+    head = (describe_key(root, path) or "").split(",", 1)[0].strip()
+    return head if head and len(head) <= 12 and _UNIT.fullmatch(head.replace(" ", "")) else ""
