@@ -174,7 +174,7 @@ def Names(minimum: int = 1, what: str = "names") -> Any:
 
     def check(value: object) -> tuple[str, ...]:
         if not isinstance(value, list | tuple) or len(value) < minimum or not all(isinstance(v, str) for v in value):
-            fail(f"expected a list of at least {minimum} {what}, got {show(value)}")
+            fail(f"expected a list of {f'at least {minimum} ' if minimum else ''}{what}, got {show(value)}")
         return tuple(value)
 
     return Annotated[tuple[str, ...], pydantic.PlainValidator(check), PlainSerializer(list)]
@@ -383,7 +383,8 @@ def _metadata(where: Any) -> list[Any]:
     stack = [getattr(where, "annotation", where)]
     while stack:
         item = stack.pop()
-        found.extend(getattr(item, "__metadata__", ()))
+        for meta in getattr(item, "__metadata__", ()):
+            found.extend([meta, *getattr(meta, "metadata", ())])  # a Field() in Annotated: its constraints
         if section_of(item) is None:
             stack.extend(arg for arg in get_args(item) if arg is not Ellipsis and not isinstance(arg, str | int))
     return found
@@ -422,7 +423,9 @@ def section_of(annotation: Any) -> Any:
 # What a key is (plot labels, sweep tables, the reference)
 # --------------------------------------------------------------------------------------------
 
-_UNIT = re.compile(r"(?:[A-Za-zμ°²³/·*^0-9]+)")
+#: What a unit is made of: "Nm s/rad", "kg m²", "1/s²" are units, "free text" is not.
+UNIT_ATOMS = ("s", "m", "Hz", "rad", "J", "Nm", "kg", "deg", "1")
+_ATOM = re.compile(r"([A-Za-z1]+)[²³]?")
 
 
 def describe_key(root: type, path: KeyPath) -> str | None:
@@ -442,4 +445,5 @@ def key_unit(root: type, path: KeyPath) -> str:
     """The unit of a key (``"m"`` for ``obstacles.walls[0].zeta``): what its description says
     before the first comma, when that is a unit; "" when it has none."""
     head = (describe_key(root, path) or "").split(",", 1)[0].strip()
-    return head if head and len(head) <= 12 and _UNIT.fullmatch(head.replace(" ", "")) else ""
+    atoms = [_ATOM.fullmatch(atom) for word in head.split() for atom in word.split("/")]
+    return head if atoms and all(a is not None and a.group(1) in UNIT_ATOMS for a in atoms) else ""

@@ -1,10 +1,10 @@
 """Reading scenario files: YAML (safe loader only) with line numbers, includes, overrides.
 
-A file is composed into YAML nodes with ``yaml.SafeLoader`` and walked, so that every key path
-gets the (file, line) where it was set and duplicate keys (which PyYAML would silently keep
-the last of) are reported. ``include:`` files are deep-merged underneath the including file,
-``--set`` overrides are applied on top, then :func:`ergsim.scenario.schema.build_scenario`
-fills the defaults and validates.
+A file is composed into YAML nodes with PyYAML's safe loader (libyaml's ``CSafeLoader`` where
+PyYAML has it) and walked, so that every key path gets the (file, line) where it was set and
+duplicate keys (which PyYAML would silently keep the last of) are reported. ``include:`` files
+are deep-merged underneath the including file, ``--set`` overrides are applied on top, then
+:func:`ergsim.scenario.semantic.build_scenario` fills the defaults and validates.
 """
 
 from __future__ import annotations
@@ -40,6 +40,9 @@ _SEQ_TAG = "tag:yaml.org,2002:seq"
 # YAML 1.2 floats that PyYAML (YAML 1.1) reads as strings: 1e-3, 1.5e3 (no dot, or no exponent sign).
 _FLOAT = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)[eE][-+]?[0-9]+")
 
+
+#: The safe loader: libyaml's where PyYAML is built with it (the same nodes and marks, about 5× faster).
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 #: The deepest nesting of lists and mappings a YAML file may have (the scenario's is 5).
 MAX_DEPTH = 50
@@ -384,16 +387,24 @@ def _merge(base: dict, base_locations: Locations, over: dict, over_locations: Lo
 # --------------------------------------------------------------------------------------------
 
 
-def _parse_yaml(text: str, file: str, locations: Locations, problems: _Problems, base: KeyPath = ()) -> Any:
-    """Parse one YAML document with the safe loader into plain data.
+def _parse_yaml(
+    text: str, file: str, locations: Locations, problems: _Problems, base: KeyPath = (), loader_class: Any = None
+) -> Any:
+    """Parse one YAML document with the safe loader into plain data (a text that is not YAML is
+    parsed again by PyYAML's own parser, whose messages say more than libyaml's).
 
     Every key path (under ``base``) gets its (file, line) in ``locations``; duplicate keys
     go to ``problems.soft`` (validation goes on), values that cannot be constructed to
     ``problems.hard``. Raises _Failed on a syntax error (reported with its line).
     """
-    loader = yaml.SafeLoader(text)
+    loader = (loader_class or SAFE_LOADER)(text)
     try:
-        node = loader.get_single_node()
+        try:
+            node = loader.get_single_node()
+        except yaml.YAMLError:
+            if loader_class is not None or SAFE_LOADER is yaml.SafeLoader:
+                raise
+            return _parse_yaml(text, file, locations, problems, base, yaml.SafeLoader)
         if node is None:
             return None
         return _Walker(loader, file, locations, problems).build(node, base)
@@ -417,7 +428,7 @@ def _parse_yaml(text: str, file: str, locations: Locations, problems: _Problems,
 class _Walker:
     """Turns composed YAML nodes into plain data, recording where each key was set."""
 
-    def __init__(self, loader: yaml.SafeLoader, file: str, locations: Locations, problems: _Problems) -> None:
+    def __init__(self, loader: Any, file: str, locations: Locations, problems: _Problems) -> None:
         self.loader = loader
         self.file = file
         self.locations = locations
@@ -494,7 +505,7 @@ class _Walker:
             message = f"bad value: a number too long to read ({len(node.value)} characters)"
             self.problems.hard.append(Problem(self.file, _line(node), format_key(path), message))
             return None
-        if isinstance(value, str) and node.style is None and _FLOAT.fullmatch(value):
+        if isinstance(value, str) and not node.style and _FLOAT.fullmatch(value):
             return float(value)
         return value
 

@@ -131,7 +131,7 @@ class TraceSpec(Spec):
         "scenario name: file label (none: the file's)", None
     )
     frame: FrameSpec = key("the capture frame -> robot base", {})
-    max_gap: NonNegative = key("s an occluded marker is held before it is lost", 0.1)
+    max_gap: NonNegative = key("s, how long an occluded marker is held before it is lost", 0.1)
     speed: Positive = key("playback speed: 2 plays the trace twice as fast (its times halved), 0.5 half as fast", 1.0)
 
     @property
@@ -259,7 +259,7 @@ class LowerArmSpec(BodyPart):
 
     elbow: Text() = key("the elbow marker")
     forearm: Text() = key("the forearm marker")
-    wrist_shift: NonNegative = key("m from the forearm marker to the wrist, along the forearm")
+    wrist_shift: NonNegative = key("m, from the forearm marker to the wrist, along the forearm")
     radius: Positive = key("m", 0.05)
 
     MARKERS: ClassVar[tuple[str, ...]] = ("elbow", "forearm")
@@ -330,7 +330,7 @@ class PlateSpec(Spec):
 
     trace: TraceSpec = key("where the plate's markers are")
     markers: Names(3, "marker names") = key("at least 3 marker names on the plate")
-    offset: Real = key("m along the plate normal", 0.25)
+    offset: Real = key("m, along the plate normal", 0.25)
     up: Vec3 = key("the side the plate normal points to (base frame)", (0.0, 0.0, 1.0))
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:

@@ -239,7 +239,7 @@ TERM_HINT = " (give its parameters, or write {enabled: false} to drop the term)"
 class PredictionSpec(Spec):
     """The DSM's trajectory prediction, eqs. (31)-(32)."""
 
-    dt: Positive = key("s between samples")
+    dt: Positive = key("s, between samples")
     steps: Integer(ge=1, le=100_000, why=" (each ERG tick predicts them all)") = key("samples")
 
 

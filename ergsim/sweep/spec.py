@@ -24,11 +24,10 @@ A sweep file (YAML)::
     logs: failed                     # none | failed | all: which cases keep their MCAP log
     timeout: 300                     # s of wall time per case; a case past it ends as timed_out
 
-An axis key is any key path ``--set`` accepts. The values themselves are checked by the
-scenario's own validation, case by case, before the first case runs: a problem cites the line
-of the axis (or ``set`` key) that gave the value. The file's own keys are read here by hand, not
-by the scenario's pydantic models: its keys are key paths, and an axis's values are whatever the
-scenario key takes.
+The file is a pydantic model (:class:`SweepFile`), its problems cited at file:line as a
+scenario's are. An axis key is any key path ``--set`` accepts; its values are checked by the
+scenario's own validation, case by case, before the first case runs (a problem cites the line
+of the axis or ``set`` key that gave the value).
 """
 
 from __future__ import annotations
@@ -36,23 +35,41 @@ from __future__ import annotations
 import itertools
 import math
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import AfterValidator, PlainValidator
 
 from ergsim import files
 from ergsim.errors import excerpt, shorten
-from ergsim.keys import fmt, plural, show, suggest
-from ergsim.scenario.errors import KeyPath, Location, Problem, Report, ScenarioError
+from ergsim.keys import (
+    Integer,
+    Items,
+    KeyPath,
+    Names,
+    Positive,
+    Real,
+    Spec,
+    Text,
+    fail,
+    fmt,
+    key,
+    plural,
+    show,
+    suggest,
+    validate,
+)
+from ergsim.keys import spec as section
+from ergsim.scenario.errors import Location, Problem, Report, ScenarioError
 
 LOG_POLICIES = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "log_uniform", "choice")
 #: The most cases a sweep may have (each is validated before the first runs): split a larger one.
 MAX_CASES = 10_000
-TOP_KEYS = ("name", "description", "base", "set", "grid", "zip", "random", "repeat", "metrics", "logs", "timeout")
+WHY_MAX = f" (a sweep has at most {MAX_CASES} cases)"
 
 
 @dataclass(frozen=True)
@@ -74,6 +91,154 @@ class Parameters:
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.values) | ({} if self.repeat is None else {"repeat": self.repeat})
+
+
+# --------------------------------------------------------------------------------------------
+# The file's keys
+# --------------------------------------------------------------------------------------------
+
+
+@section
+class RangeSpec(Spec):
+    """Evenly spaced values from ``from`` to ``to``: ``num`` of them, or ``step`` apart (``to``
+    included when a step lands on it)."""
+
+    start: Real = key("the first value", alias="from")
+    stop: Real = key("the last value", alias="to")
+    num: Integer(ge=1, le=MAX_CASES, why=WHY_MAX) = key("how many values", None)
+    step: Real = key("the step between values", None)
+
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
+        start, stop, span = fmt(self.start), fmt(self.stop), f"the range from {fmt(self.start)} to {fmt(self.stop)}"
+        if (self.num is None) == (self.step is None):
+            yield (), "a range needs exactly one of 'num' (how many values) and 'step'"
+        elif self.num == 1 and self.start != self.stop:
+            yield ("num",), f"one value cannot span from {start} to {stop}: use num >= 2"
+        elif self.step is not None and (self.step == 0 or (self.stop - self.start) * self.step < 0):
+            yield ("step",), f"{span} is empty with step {fmt(self.step)}"
+        elif self.step is not None and not (self.stop - self.start) / self.step < MAX_CASES:
+            yield ("step",), f"{span} has over {MAX_CASES} values"
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        if self.num is not None:
+            return tuple(float(round(v, 12)) for v in np.linspace(self.start, self.stop, self.num))
+        count = math.floor((self.stop - self.start) / self.step + 1e-9) + 1
+        return tuple(float(round(self.start + i * self.step, 12)) for i in range(count))
+
+
+def _values(value: object) -> tuple[Any, ...]:
+    """An axis: a list of values or a range."""
+    if isinstance(value, list):
+        return tuple(value) if value else fail("an axis needs at least one value, got an empty list")
+    if isinstance(value, dict):
+        found, problems = validate(RangeSpec, value)
+        if problems:
+            raise_problems(problems)
+        return found.values
+    return fail(f"expected a list of values or {{from, to, num}} / {{from, to, step}}, got {show(value)}")
+
+
+def raise_problems(problems: list[tuple[KeyPath, str, int]]) -> Any:
+    """Raise the problems of a nested validation from a validator, at their paths below it."""
+    from pydantic import ValidationError
+    from pydantic_core import InitErrorDetails, PydanticCustomError
+
+    details = [InitErrorDetails(type=PydanticCustomError("rule", m), loc=p, input=None) for p, m, _ in problems]
+    raise ValidationError.from_exception_data("sweep", details)
+
+
+def _distribution(value: object) -> Any:
+    """``{uniform: [low, high]}``, ``{log_uniform: [low, high]}`` or ``{choice: [...]}``: a draw(rng, n)."""
+    if not isinstance(value, dict) or len(value) != 1:
+        fail(
+            "expected one of {uniform: [low, high]}, {log_uniform: [low, high]}, {choice: [...]}, "
+            f"got {show(value)}"
+        )
+    ((kind, args),) = value.items()
+    problem = None
+    if kind not in DISTRIBUTIONS:
+        problem = f"unknown distribution {excerpt(kind)}{suggest(str(kind), DISTRIBUTIONS)}"
+    elif kind == "choice":
+        if isinstance(args, list) and args:
+            return lambda rng, n: [args[int(i)] for i in rng.integers(len(args), size=n)]
+        problem = f"expected a non-empty list of values, got {show(args)}"
+    elif not isinstance(args, list) or len(args) != 2:
+        problem = f"expected [low, high], got {show(args)}"
+    else:
+        bounds, problems = validate(tuple[Real, Real], args)
+        if problems:
+            raise_problems([((kind, *p), m, r) for p, m, r in problems])
+        low, high = bounds
+        if not low < high:
+            problem = f"low must be below high, got [{fmt(low)}, {fmt(high)}]"
+        elif kind == "log_uniform" and low <= 0:
+            problem = f"a log-uniform range must be above 0, got [{fmt(low)}, {fmt(high)}]"
+        elif kind == "log_uniform":
+            return lambda rng, n: [float(v) for v in np.exp(rng.uniform(math.log(low), math.log(high), size=n))]
+        else:
+            return lambda rng, n: [float(v) for v in rng.uniform(low, high, size=n)]
+    return raise_problems([((kind,), problem, 2)])
+
+
+Values = Annotated[tuple[Any, ...], PlainValidator(_values)]
+Distribution = Annotated[Any, PlainValidator(_distribution)]
+
+
+def _not_empty(group: dict) -> dict:
+    return group if group else fail("a zip group needs at least one axis")
+
+
+@section
+class RandomSpec(Spec):
+    """Seeded draws: ``samples`` cases, each key drawn from its distribution."""
+
+    seed: Integer(ge=0) = key("the draws' seed (the same cases every time)", None)
+    samples: Integer(ge=1, le=MAX_CASES, why=WHY_MAX) = key("how many cases to draw", None)
+    keys: Annotated[dict[str, Distribution], AfterValidator(lambda k: k or fail(_NO_KEYS))] = key(
+        "key path: {uniform: [low, high]}, {log_uniform: [low, high]} or {choice: [...]}"
+    )
+
+    def rules(self) -> Iterator[tuple[KeyPath, str]]:
+        if self.seed is None:
+            yield (), "random needs a seed (an integer), so that the sweep draws the same cases every time"
+        if self.samples is None:
+            yield (), "random needs samples (how many cases to draw)"
+
+
+_NO_KEYS = "expected a mapping of key paths to distributions, got an empty mapping"
+
+
+@section
+class RepeatSpec(Spec):
+    """Each case ``count`` times, the scenario's seed ``seed + i`` in the i-th."""
+
+    count: Integer(ge=1, le=MAX_CASES, why=WHY_MAX) = key("runs of each case", hint=" (runs of each case)")
+    seed: Integer(ge=0) = key("the first run's seed", 0)
+
+
+@section
+class SweepFile(Spec):
+    """The keys of a sweep file."""
+
+    name: Text() = key("names the output folder (default: the file's stem)", None)
+    description: Text() = key("free text", "")
+    base: Text() = key(
+        "the scenario file the cases start from, relative to this file", hint=": the scenario file the cases start from"
+    )
+    set: dict[str, Any] = key("key path: value, set in every case", {})
+    grid: dict[str, Values] = key("key path: values (a list, or {from, to, num} / {from, to, step}), crossed", {})
+    zip: Items(Annotated[dict[str, Values], AfterValidator(_not_empty)]) = key("groups of axes that vary together", ())
+    random: RandomSpec = key("seeded draws", None)
+    repeat: RepeatSpec = key("each case several times", None)
+    metrics: Names(0, "metric paths (as in expect:)") = key("the columns of the printed table", ())
+    logs: Text(choices=LOG_POLICIES) = key("which cases keep their MCAP log", "failed")
+    timeout: Positive = key("s of wall time per case (past it: timed_out)", None)
+
+
+# --------------------------------------------------------------------------------------------
+# The sweep
+# --------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -155,37 +320,54 @@ def read_sweep(path: str | Path) -> SweepSpec:
     source = Path(path)
     data, locations = read_yaml(source)
     report = Report(locations)
-    reader = _Reader(report, source)
-    spec = reader.read(data)
+    if not isinstance(data, dict):
+        report.error((), f"a sweep file must be a mapping of keys to values, got {show(data)}")
+        report.raise_if_errors()
+    if not any(name in data for name in ("grid", "zip", "random")):
+        report.error((), "the sweep has no axes (grid, zip or random): for one run use `ergsim run`")
+    sweep, problems = validate(SweepFile, {k: v for k, v in data.items() if v is not None})
+    for where, message, _ in problems:
+        report.error(where, message)
+    spec = None if sweep is None else _Reader(report, source).read(sweep)
     report.raise_if_errors()
     assert spec is not None
     return spec
 
 
 class _Reader:
+    """From a valid :class:`SweepFile` to a :class:`SweepSpec`: its key paths, base file, axes drawn."""
+
     def __init__(self, report: Report, source: Path) -> None:
         self.report = report
         self.source = source
 
-    def error(self, path: KeyPath, message: str) -> None:
-        self.report.error(path, message)
+    def read(self, sweep: SweepFile) -> SweepSpec | None:
+        from ergsim.scenario.schema import folder_name_error
 
-    def read(self, data: Any) -> SweepSpec | None:
-        if not isinstance(data, dict):
-            self.error((), f"a sweep file must be a mapping of keys to values, got {show(data)}")
-            return None
-        for name in data:
-            if name not in TOP_KEYS:
-                self.error((name,), f"unknown key {excerpt(name)}{suggest(str(name), TOP_KEYS)}")
-        name = self._text(data, "name", self.source.stem)
-        self._folder_name(name, given="name" in data and data["name"] is not None)
-        description = self._text(data, "description", "")
-        base = self._base(data.get("base"))
-        fixed = self._axes(data.get("set"), ("set",), fixed=True)
-        grid = self._axes(data.get("grid"), ("grid",))
-        zipped = self._zip(data.get("zip"))
-        random = self._random(data.get("random"))
-        repeat = self._repeat(data.get("repeat"))
+        name = self.source.stem if sweep.name is None else sweep.name
+        reason = folder_name_error(name)
+        if reason is not None and sweep.name is not None:
+            self.report.error(("name",), reason)
+        elif reason is not None:
+            self.report.error((), f"the sweep's name, the file's stem {excerpt(name)}, {reason}: give a name")
+        base = self.base(sweep.base)
+        fixed = self.axes(("set",), {k: (v,) for k, v in sweep.set.items()})
+        grid = self.axes(("grid",), sweep.grid)
+        zipped = tuple(self.axes(("zip", i), group) for i, group in enumerate(sweep.zip))
+        for i, group in enumerate(zipped):
+            if len({len(axis.values) for axis in group}) > 1:
+                listed = ", ".join(f"{axis.key}: {len(axis.values)}" for axis in group)
+                self.report.error(
+                    ("zip", i), f"the axes of a zip group vary together and need the same length, got {listed}"
+                )
+        random = ()
+        if sweep.random is not None:
+            rng = np.random.default_rng(sweep.random.seed)
+            draws = {key: tuple(draw(rng, sweep.random.samples)) for key, draw in sweep.random.keys.items()}
+            random = self.axes(("random", "keys"), draws)
+        repeat = (
+            None if sweep.repeat is None else (sweep.repeat.count, sweep.repeat.seed, self.report.where(("repeat",)))
+        )
         seen: dict[str, str] = {}
         for where, axes in (("set", fixed), ("grid", grid), ("random", random), *(("zip", g) for g in zipped)):
             for axis in axes:
@@ -194,22 +376,12 @@ class _Reader:
                     self.report.add(Problem(axis.location[0], axis.location[1], axis.key, message))
                 seen[axis.key] = where
                 if repeat is not None and axis.path == ("seed",):
-                    self.error(("repeat",), f"repeat sets the scenario's seed, which {where} also sets")
-        if not any(name in data for name in ("grid", "zip", "random")):
-            self.error((), "the sweep has no axes (grid, zip or random): for one run use `ergsim run`")
-        metrics, metric_locations = self._metrics(data.get("metrics"))
-        logs = self._text(data, "logs", "failed", LOG_POLICIES)
-        timeout = data.get("timeout")
-        timeout_s = None
-        if timeout is not None:
-            timeout_s = self._number(("timeout",), timeout)
-            if timeout_s is not None and timeout_s <= 0:
-                self.error(("timeout",), f"must be > 0 (s), got {fmt(timeout_s)}")
+                    self.report.error(("repeat",), f"repeat sets the scenario's seed, which {where} also sets")
         if self.report.errors or base is None:
             return None
         spec = SweepSpec(
             name=name,
-            description=description,
+            description=sweep.description,
             source=self.source,
             base=base,
             fixed=fixed,
@@ -217,70 +389,20 @@ class _Reader:
             zipped=zipped,
             random=random,
             repeat=repeat,
-            metrics=metrics,
-            metric_locations=metric_locations,
-            logs=logs,
-            timeout_s=timeout_s,
+            metrics=sweep.metrics,
+            metric_locations=tuple(self.report.where(("metrics", i)) for i in range(len(sweep.metrics))),
+            logs=sweep.logs,
+            timeout_s=sweep.timeout,
             axis_keys=tuple(a.key for a in (*grid, *(a for g in zipped for a in g), *random)),
         )
         if spec.size == 0:
-            self.error((), "the sweep has 0 cases")
+            self.report.error((), "the sweep has 0 cases")
         elif spec.size > MAX_CASES:
-            self.error(
-                (), f"the sweep has {excerpt(spec.size)} cases, more than {MAX_CASES}: split it into smaller sweeps"
-            )
+            message = f"the sweep has {excerpt(spec.size)} cases, more than {MAX_CASES}: split it into smaller sweeps"
+            self.report.error((), message)
         return spec
 
-    def _folder_name(self, name: str, given: bool) -> None:
-        """The sweep's name names its output folder and its cases' scenarios (``<name>_<i>``)."""
-        from ergsim.scenario.schema import folder_name_error
-
-        reason = folder_name_error(name)
-        if reason is not None and given:
-            self.error(("name",), reason)
-        elif reason is not None:
-            self.error((), f"the sweep's name, the file's stem {excerpt(name)}, {reason}: give a name")
-
-    def _where(self, path: KeyPath) -> Location:
-        return self.report.where(path)
-
-    def _text(self, data: dict, name: str, default: str, choices: Sequence[str] = ()) -> str:
-        value = data.get(name, default)
-        if value is None:
-            value = default
-        if not isinstance(value, str):
-            self.error((name,), f"expected a string, got {show(value)}")
-            return default
-        if choices and value not in choices:
-            self.error((name,), f"must be {' or '.join(repr(c) for c in choices)}, got {excerpt(value)}")
-            return default
-        return value
-
-    def _number(self, path: KeyPath, value: Any) -> float | None:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            self.error(path, f"expected a finite number, got {show(value)}")
-            return None
-        return float(value)
-
-    def _integer(self, path: KeyPath, value: Any, least: int, most: int | None = None) -> int | None:
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.error(path, f"expected an integer, got {show(value)}")
-            return None
-        if value < least:
-            self.error(path, f"must be >= {least}, got {excerpt(value)}")
-            return None
-        if most is not None and value > most:
-            self.error(path, f"must be <= {most} (a sweep has at most {MAX_CASES} cases), got {excerpt(value)}")
-            return None
-        return value
-
-    def _base(self, value: Any) -> Path | None:
-        if value is None:
-            self.error(("base",), "required key is missing: the scenario file the cases start from")
-            return None
-        if not isinstance(value, str):
-            self.error(("base",), f"expected a path, got {show(value)}")
-            return None
+    def base(self, value: str) -> Path | None:
         path = Path(value)
         path = path if path.is_absolute() else self.source.parent / path
         try:
@@ -288,198 +410,18 @@ class _Reader:
         except files.FileRefused as error:
             missing = not os.path.lexists(path) if "\0" not in value else False
             reason = f"no such scenario file: {shorten(str(path), 200)}" if missing else f"cannot read {error}"
-            self.error(("base",), reason)
+            self.report.error(("base",), reason)
             return None
         return path
 
-    def _key(self, path: KeyPath, key: Any) -> KeyPath | None:
+    def axes(self, where: KeyPath, values: dict[str, tuple[Any, ...]]) -> tuple[Axis, ...]:
+        """The axes of a mapping of key paths to values, each key path parsed (as --set parses it)."""
         from ergsim.scenario.loader import parse_key_path
 
-        if not isinstance(key, str):
-            self.error(path, f"an axis is a key path such as erg.eta, got {show(key)}")
-            return None
-        try:
-            return parse_key_path(key)
-        except ScenarioError as error:
-            self.error(path, error.problems[0].message)
-            return None
-
-    def _axes(self, value: Any, where: KeyPath, fixed: bool = False) -> tuple[Axis, ...]:
-        if value is None:
-            return ()
-        if not isinstance(value, dict):
-            self.error(where, f"expected a mapping of key paths to {'values' if fixed else 'axes'}, got {show(value)}")
-            return ()
         axes = []
-        for key, item in value.items():
-            here = (*where, key)
-            path = self._key(here, key)
-            values = (item,) if fixed else self._values(here, item)
-            if path is not None and values is not None:
-                axes.append(Axis(key, path, values, self._where(here)))
+        for key_text, items in values.items():
+            try:
+                axes.append(Axis(key_text, parse_key_path(key_text), items, self.report.where((*where, key_text))))
+            except ScenarioError as error:
+                self.report.error((*where, key_text), error.problems[0].message)
         return tuple(axes)
-
-    def _values(self, here: KeyPath, item: Any) -> tuple[Any, ...] | None:
-        if isinstance(item, list):
-            if not item:
-                self.error(here, "an axis needs at least one value, got an empty list")
-                return None
-            return tuple(item)
-        if isinstance(item, dict):
-            return self._range(here, item)
-        self.error(here, f"expected a list of values or {{from, to, num}} / {{from, to, step}}, got {show(item)}")
-        return None
-
-    def _range(self, here: KeyPath, item: dict) -> tuple[float, ...] | None:
-        for name in item:
-            if name not in ("from", "to", "num", "step"):
-                self.error(
-                    (*here, name), f"unknown key {excerpt(name)}{suggest(str(name), ['from', 'to', 'num', 'step'])}"
-                )
-        start = self._number((*here, "from"), item.get("from")) if "from" in item else None
-        stop = self._number((*here, "to"), item.get("to")) if "to" in item else None
-        for name in ("from", "to"):
-            if name not in item:
-                self.error(here, f"a range needs {excerpt(name)}")
-        if ("num" in item) == ("step" in item):
-            self.error(here, "a range needs exactly one of 'num' (how many values) and 'step'")
-            return None
-        if start is None or stop is None:
-            return None
-        if "num" in item:
-            num = self._integer((*here, "num"), item["num"], 1, MAX_CASES)
-            if num is None:
-                return None
-            if num == 1 and start != stop:
-                self.error((*here, "num"), f"one value cannot span from {fmt(start)} to {fmt(stop)}: use num >= 2")
-                return None
-            return tuple(float(round(v, 12)) for v in np.linspace(start, stop, num))
-        step = self._number((*here, "step"), item["step"])
-        if step is None:
-            return None
-        if step == 0 or (stop - start) * step < 0:
-            self.error((*here, "step"), f"the range from {fmt(start)} to {fmt(stop)} is empty with step {fmt(step)}")
-            return None
-        span = (stop - start) / step
-        if not span < MAX_CASES:
-            self.error((*here, "step"), f"the range from {fmt(start)} to {fmt(stop)} has over {MAX_CASES} values")
-            return None
-        count = math.floor(span + 1e-9) + 1
-        return tuple(float(round(start + i * step, 12)) for i in range(count))
-
-    def _zip(self, value: Any) -> tuple[tuple[Axis, ...], ...]:
-        if value is None:
-            return ()
-        if not isinstance(value, list):
-            self.error(("zip",), f"expected a list of groups of axes, got {show(value)}")
-            return ()
-        groups = []
-        for i, group in enumerate(value):
-            axes = self._axes(group, ("zip", i))
-            if not axes:
-                if isinstance(group, dict) and not group:
-                    self.error(("zip", i), "a zip group needs at least one axis")
-                continue
-            lengths = {axis.key: len(axis.values) for axis in axes}
-            if len(set(lengths.values())) > 1:
-                listed = ", ".join(f"{key}: {n}" for key, n in lengths.items())
-                self.error(("zip", i), f"the axes of a zip group vary together and need the same length, got {listed}")
-                continue
-            groups.append(axes)
-        return tuple(groups)
-
-    def _random(self, value: Any) -> tuple[Axis, ...]:
-        if value is None:
-            return ()
-        here = ("random",)
-        if not isinstance(value, dict):
-            self.error(here, f"expected a mapping with seed, samples and keys, got {show(value)}")
-            return ()
-        for name in value:
-            if name not in ("seed", "samples", "keys"):
-                self.error(
-                    (*here, name), f"unknown key {excerpt(name)}{suggest(str(name), ['seed', 'samples', 'keys'])}"
-                )
-        if "seed" not in value:
-            self.error(here, "random needs a seed (an integer), so that the sweep draws the same cases every time")
-        seed = self._integer((*here, "seed"), value["seed"], 0) if "seed" in value else None
-        if "samples" not in value:
-            self.error(here, "random needs samples (how many cases to draw)")
-        samples = self._integer((*here, "samples"), value["samples"], 1, MAX_CASES) if "samples" in value else None
-        keys = value.get("keys")
-        if not isinstance(keys, dict) or not keys:
-            self.error((*here, "keys"), f"expected a mapping of key paths to distributions, got {show(keys)}")
-            return ()
-        if seed is None or samples is None:
-            return ()
-        rng = np.random.default_rng(seed)
-        axes = []
-        for key, distribution in keys.items():
-            where = (*here, "keys", key)
-            path = self._key(where, key)
-            draw = self._distribution(where, distribution)
-            if draw is None or path is None:
-                continue
-            axes.append(Axis(key, path, tuple(draw(rng, samples)), self._where(where)))
-        return tuple(axes)
-
-    def _distribution(self, where: KeyPath, item: Any):
-        if not isinstance(item, dict) or len(item) != 1:
-            self.error(
-                where,
-                "expected one of {uniform: [low, high]}, {log_uniform: [low, high]}, {choice: [...]}, "
-                f"got {show(item)}",
-            )
-            return None
-        ((kind, args),) = item.items()
-        here = (*where, kind)
-        if kind not in DISTRIBUTIONS:
-            self.error(here, f"unknown distribution {excerpt(kind)}{suggest(str(kind), DISTRIBUTIONS)}")
-            return None
-        if kind == "choice":
-            if not isinstance(args, list) or not args:
-                self.error(here, f"expected a non-empty list of values, got {show(args)}")
-                return None
-            return lambda rng, n: [args[int(i)] for i in rng.integers(len(args), size=n)]
-        if not isinstance(args, list) or len(args) != 2:
-            self.error(here, f"expected [low, high], got {show(args)}")
-            return None
-        low, high = (self._number((*here, i), v) for i, v in enumerate(args))
-        if low is None or high is None:
-            return None
-        if not low < high:
-            self.error(here, f"low must be below high, got [{fmt(low)}, {fmt(high)}]")
-            return None
-        if kind == "log_uniform":
-            if low <= 0:
-                self.error(here, f"a log-uniform range must be above 0, got [{fmt(low)}, {fmt(high)}]")
-                return None
-            return lambda rng, n: [float(v) for v in np.exp(rng.uniform(math.log(low), math.log(high), size=n))]
-        return lambda rng, n: [float(v) for v in rng.uniform(low, high, size=n)]
-
-    def _repeat(self, value: Any) -> tuple[int, int, Location] | None:
-        if value is None:
-            return None
-        here = ("repeat",)
-        if not isinstance(value, dict):
-            self.error(here, f"expected {{count, seed}}, got {show(value)}")
-            return None
-        for name in value:
-            if name not in ("count", "seed"):
-                self.error((*here, name), f"unknown key {excerpt(name)}{suggest(str(name), ['count', 'seed'])}")
-        if "count" not in value:
-            self.error(here, "repeat needs count (runs of each case)")
-            return None
-        count = self._integer((*here, "count"), value["count"], 1, MAX_CASES)
-        seed = self._integer((*here, "seed"), value.get("seed", 0), 0)
-        if count is None or seed is None:
-            return None
-        return count, seed, self._where(here)
-
-    def _metrics(self, value: Any) -> tuple[tuple[str, ...], tuple[Location, ...]]:
-        if value is None:
-            return (), ()
-        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-            self.error(("metrics",), f"expected a list of metric paths (as in expect:), got {show(value)}")
-            return (), ()
-        return tuple(value), tuple(self._where(("metrics", i)) for i in range(len(value)))
