@@ -1,6 +1,7 @@
 """A real run: its log, read back and validated message by message, and its summary."""
 
 import base64
+import copy
 import dataclasses
 import json
 import os
@@ -176,7 +177,12 @@ def test_a_failure_after_the_log_opened_outside_the_loop_finalises_log_and_summa
     the control rate. The world builds and the log opens; then the closed loop refuses the
     rates before the first tick. The run ends failed with a finalised log and summary.json."""
     scenario = load_scenario(short_scenario(tmp_path))
-    odd = dataclasses.replace(scenario, rates=dataclasses.replace(scenario.rates, erg=300.0))
+    with pytest.raises(ValueError, match="whole multiple"):  # the models check objects built in code too
+        dataclasses.replace(scenario.rates, erg=300.0)
+    rates = copy.copy(scenario.rates)
+    odd = copy.copy(scenario)
+    object.__setattr__(rates, "erg", 300.0)  # past the models' checks
+    object.__setattr__(odd, "rates", rates)
     result = run_scenario(odd, tmp_path / "out")
     assert result.status == "failed"
     assert result.summary["error"].startswith("ParameterError: rates: the control rate (1000 Hz)")
@@ -196,7 +202,10 @@ def test_a_world_that_cannot_be_built_writes_nothing(tmp_path):
     """Bad input found while building the world (here kp of 6 values, set in code past the
     loader's checks) stops the run before the output folder exists."""
     scenario = load_scenario(short_scenario(tmp_path))
-    bad = dataclasses.replace(scenario, robot=dataclasses.replace(scenario.robot, kp=np.ones(6)))
+    robot = copy.copy(scenario.robot)
+    bad = copy.copy(scenario)
+    object.__setattr__(robot, "kp", np.ones(6))  # past the models' checks
+    object.__setattr__(bad, "robot", robot)
     with pytest.raises(ParameterError, match="kp"):
         run_scenario(bad, tmp_path / "out")
     assert not (tmp_path / "out").exists()
