@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
-from ergsim.scenario import Expectation
+from ergsim.scenario.expect import Expectation
 
 
 def lookup(summary: dict, path: str) -> Any:

@@ -19,7 +19,7 @@ import dataclasses
 import difflib
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from typing import Annotated, Any, ClassVar, Literal, get_args
+from typing import Annotated, Any, Literal, get_args
 
 import numpy as np
 import pydantic
@@ -197,8 +197,9 @@ def key(description: str, default: Any = REQUIRED, *, hint: str = "", **kw: Any)
 
 
 def optional(description: str, *, hint: str = "", **kw: Any) -> Any:
-    """A key required only when its section is switched on (:meth:`Spec.demanded`): None when
-    absent, left out of the resolved document."""
+    """A key required only when its section is switched on (``enabled``; the section's before
+    validator puts :data:`MISSING` in its place then): None when absent, left out of the resolved
+    document."""
     return Field(None, description=description, json_schema_extra={"hint": hint, "demanded": True}, **kw)
 
 
@@ -216,7 +217,6 @@ class Spec:
     plain form for the resolved document (absent optional keys left out)."""
 
     __hash__ = None  # type: ignore[assignment]
-    nullable: ClassVar[tuple[str, ...]] = ()
 
     def __eq__(self, other: object) -> bool:
         if other.__class__ is not self.__class__:
@@ -229,13 +229,8 @@ class Spec:
 
     @pydantic.model_validator(mode="after")
     def _rules(self) -> Any:
-        found = [
-            InitErrorDetails(type=PydanticCustomError("rule", message), loc=path, input=None)
-            for path, message in self.rules()
-        ]
-        if found:
-            raise ValidationError.from_exception_data(type(self).__name__, found)
-        return self
+        found = list(self.rules())
+        return self if not found else reject([(path, message, 2) for path, message in found])
 
     def plain(self, data: dict[str, Any]) -> dict[str, Any]:
         """This section in the resolved document, from pydantic's ``data``: absent keys that do not
@@ -272,14 +267,6 @@ class NotTaken:
         self.names = list(names)
 
 
-def demand(cls: type, data: Any) -> Any:
-    """``data`` with :data:`MISSING` for each absent key of ``cls`` declared :func:`optional`."""
-    if not isinstance(data, dict):
-        return data
-    absent = [n for n, f in cls.__pydantic_fields__.items() if _extra(f).get("demanded") and n not in data]
-    return {**data, **dict.fromkeys(absent, MISSING)}
-
-
 def _extra(info: Any) -> dict[str, Any]:
     return info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
 
@@ -287,6 +274,12 @@ def _extra(info: Any) -> dict[str, Any]:
 # --------------------------------------------------------------------------------------------
 # Validation and its messages
 # --------------------------------------------------------------------------------------------
+
+
+def reject(problems: list[tuple[KeyPath, str, int]]) -> Any:
+    """Raise ``problems`` (key paths below the value being validated) from a validator, as rules."""
+    details = [InitErrorDetails(type=PydanticCustomError("rule", m), loc=p, input=None) for p, m, _ in problems]
+    raise ValidationError.from_exception_data("rules", details)
 
 
 def validate(annotation: Any, data: Any) -> tuple[Any, list[tuple[KeyPath, str, int]]]:

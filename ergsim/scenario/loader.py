@@ -95,14 +95,16 @@ class ScenarioBase:
         ScenarioError: the file (or an include) cannot be read or is not YAML.
     """
 
-    def __init__(self, path: str | Path, overrides: Sequence[str] = ()) -> None:
+    def __init__(self, path: str | Path, overrides: Sequence[str] = (), text: str | None = None) -> None:
         self.path = Path(path)
         display = str(path)
-        try:
-            self.source_text = files.read_text(self.path, "scenario")
-        except files.FileRefused as exc:
-            message = f"cannot read the scenario file: {exc.reason}"
-            raise ScenarioError([Problem(display, None, "", message)]) from exc
+        if text is None:
+            try:
+                text = files.read_text(self.path, "scenario")
+            except files.FileRefused as exc:
+                message = f"cannot read the scenario file: {exc.reason}"
+                raise ScenarioError([Problem(display, None, "", message)]) from exc
+        self.source_text = text
         problems = _Problems()
         tree = _read_tree(problems, display, self.path, self.source_text, chain=())
         if problems.hard or tree is None:
@@ -110,9 +112,9 @@ class ScenarioBase:
         self.document, self.locations = tree
         report = Report(self.locations)
         report.problems.extend(problems.soft)  # duplicate keys: keep looking for more
-        for text in overrides:
+        for override in overrides:
             try:
-                key_path, value = parse_override(text)
+                key_path, value = parse_override(override)
             except ScenarioError as exc:
                 report.problems.extend(exc.problems)
                 continue
@@ -164,21 +166,7 @@ def scenario_from_document(document: dict[str, Any], source: str | Path, overrid
         ScenarioError: with every problem found.
     """
     text = yaml.safe_dump(document, sort_keys=False, allow_unicode=True)
-    problems = _Problems()
-    tree = _read_tree(problems, str(source), Path(source), text, chain=())
-    if problems.hard or tree is None:
-        raise ScenarioError(problems.hard + problems.soft)
-    merged, locations = tree
-    report = Report(locations)
-    report.problems.extend(problems.soft)
-    for override in overrides:
-        try:
-            key_path, value = parse_override(override)
-        except ScenarioError as exc:
-            report.problems.extend(exc.problems)
-            continue
-        _apply_override(report, merged, locations, key_path, value)
-    return build_scenario(merged, locations, Path(source), text, report)
+    return ScenarioBase(source, overrides, text).variant()
 
 
 def parse_override(text: str) -> tuple[tuple[str | int, ...], object]:

@@ -1,36 +1,10 @@
 """What moves around the robot: humans from marker traces, their perception, pose references.
 
-YAML (SI units; angles in degrees only where the key says ``_deg``):
-
-```yaml
-rates: {perception: 100}                 # Hz; the control rate must be a multiple of it
-perception:                              # how the ERG sees moving obstacles and the plate
-  latency: 0.02                          # s
-  noise_std: 0.002                       # m, Gaussian, per marker coordinate (seeded)
-  dropout: 0.05                          # probability that a whole perception sample is lost
-humans:
-  - name: operator                       # obstacles are named <human>_<part>
-    trace:                               # exactly one of csv, c3d, keyframes
-      csv: traces/operator.csv           # relative to the file that says it; columns t, <label>_x ...
-      units: m                           # csv only: m or mm (a C3D file says its own units)
-      markers: {cap: CAP, shoulder: RSHO, elbow: RELB, forearm: RFRM}   # scenario name: file label
-      frame: {translation: [1.2, 0, 0], rpy_deg: [0, 0, 180]}           # capture frame -> robot base
-      max_gap: 0.1                       # s an occluded marker is held before it is lost
-      speed: 1.0                         # playback speed: 2 plays the trace twice as fast
-    head: {marker: cap, radius: 0.10, delta: 0.01, zeta: 0.40, kappa: 150}
-    upper_arm: {shoulder: shoulder, elbow: elbow, radius: 0.05, delta: 0.01, zeta: 0.40, kappa: 150}
-    lower_arm: {elbow: elbow, forearm: forearm, wrist_shift: 0.08, radius: 0.05,
-                delta: 0.01, zeta: 0.40, kappa: 150}
-reference:
-  pose:                                  # an end-effector pose reference, turned into q_r by IK
-    keyframes:                           # minimum-jerk position, slerp orientation
-      - {t: 0.0, position: [0.45, 0.0, 0.4], rpy_deg: [180, 0, 0]}
-    # or plate: {trace: {...as above...}, markers: [p1, p2, p3], offset: 0.25, up: [0, 0, 1]}
-    ik: {iterations: 20, damping: 0.001}
-```
-
-Traces are read once, by the semantic pass of validation (a bad trace is bad input: exit 2
-naming the file and the marker), and cached, so a run does not read them again.
+SI units; angles in degrees only where the key says ``_deg``. An example of each section is in
+docs/scenarios.md ("People, perception and pose references"), every key in
+docs/scenario-reference.md. Traces are read once, by the semantic pass of validation (a bad
+trace is bad input: exit 2 naming the file and the marker), and cached, so a run does not read
+them again.
 """
 
 from __future__ import annotations

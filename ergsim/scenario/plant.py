@@ -1,29 +1,8 @@
 """The ``plant:`` section: how the simulated robot differs from the model the ERG and PD+g use.
 
 Everything is off by default (and a scenario without the section runs exactly as before). The
-effects act on the simulated robot only; the ERG's and the controller's model stay nominal.
-
-```yaml
-plant:
-  preset: panda_identified      # ideal (default) or panda_identified; keys given here replace
-                                #   the preset's section of the same name
-  seed: 3                       # the plant's randomness (default: the scenario's seed)
-  friction: gaz2019             # or {model: gaz2019, scale: 0.5, phi1: [...], viscous: [...]}, none
-  payload: {mass: 3.0}          # kg: the real payload (com, inertia: as robot.payload if left out)
-  link_inertials: {relative: 0.1}    # seeded, physical perturbation of every link's inertial
-  torque_interface:             # libfranka, then the wire
-    lowpass_cutoff_hz: 100      # Hz, first-order low-pass (null: none)
-    rate_limit: true            # 1000 Nm/s (max_torque_rate)
-    delay_ticks: 1              # control ticks from the command to the joints
-    packet_loss: 0.0            # probability a command is lost (> 20 in a row: Franka's reflex)
-  sensing:                      # what PD+g and the ERG read
-    q_noise: [1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5]   # rad, standard deviation
-    quantization: 0.0           # rad, encoder step
-    dq: finite_difference       # or true_state
-```
-
-The presets' numbers and their sources: :data:`PRESETS` and the README ("The robot is not the
-model").
+effects act on the simulated robot only; the ERG's and the controller's model stay nominal. An
+example and the presets' sources are in docs/plant.md, every key in docs/scenario-reference.md.
 """
 
 from __future__ import annotations

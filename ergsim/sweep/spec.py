@@ -1,33 +1,9 @@
 """Sweep files: a base scenario and the axes over its keys, expanded into cases.
 
-A sweep file (YAML)::
-
-    name: wall_zeta                  # names the output folder (default: the file's stem)
-    description: Exp. 3's wall margin
-    base: ../scenarios/exp3_wall_with_dsm.yaml   # the scenario every case starts from (relative to this file)
-    set:                             # keys set in every case, as --set sets them
-      duration: 6.5                  # s
-    grid:                            # every combination; the first axis varies slowest
-      obstacles.walls[0].zeta: {from: 0.02, to: 0.3, num: 15}   # m; or {from, to, step}, or a list
-      erg.terminal: [[energy], [energy, clearance]]
-    zip:                             # groups of axes that vary together (same length), crossed with the grid
-      - {rates.erg: [100, 1000], erg.safeguard_dt: [null, 0.001]}
-    random:                          # seeded draws, crossed with the grid and zip
-      seed: 7
-      samples: 50
-      keys:
-        erg.eta: {log_uniform: [0.001, 0.1]}     # rad
-        erg.kappa: {uniform: [1.0, 10.0]}
-        rates.erg: {choice: [100, 1000]}         # Hz
-    repeat: {count: 3, seed: 0}      # each case 3 times, with the scenario's seed = seed + i
-    metrics: [min_clearance.wall, time_to_reach_s]   # the columns of the printed table
-    logs: failed                     # none | failed | all: which cases keep their MCAP log
-    timeout: 300                     # s of wall time per case; a case past it ends as timed_out
-
-The file is a pydantic model (:class:`SweepFile`), its problems cited at file:line as a
-scenario's are. An axis key is any key path ``--set`` accepts; its values are checked by the
-scenario's own validation, case by case, before the first case runs (a problem cites the line
-of the axis or ``set`` key that gave the value).
+The file (an example in docs/sweeps.md) is a pydantic model, :class:`SweepFile`, its problems
+cited at file:line as a scenario's are. An axis key is any key path ``--set`` accepts; its values
+are checked by the scenario's own validation, case by case, before the first case runs (a
+problem cites the line of the axis or ``set`` key that gave the value).
 """
 
 from __future__ import annotations
@@ -58,6 +34,7 @@ from ergsim.keys import (
     fmt,
     key,
     plural,
+    reject,
     show,
     suggest,
     validate,
@@ -134,18 +111,9 @@ def _values(value: object) -> tuple[Any, ...]:
     if isinstance(value, dict):
         found, problems = validate(RangeSpec, value)
         if problems:
-            raise_problems(problems)
+            reject(problems)
         return found.values
     return fail(f"expected a list of values or {{from, to, num}} / {{from, to, step}}, got {show(value)}")
-
-
-def raise_problems(problems: list[tuple[KeyPath, str, int]]) -> Any:
-    """Raise the problems of a nested validation from a validator, at their paths below it."""
-    from pydantic import ValidationError
-    from pydantic_core import InitErrorDetails, PydanticCustomError
-
-    details = [InitErrorDetails(type=PydanticCustomError("rule", m), loc=p, input=None) for p, m, _ in problems]
-    raise ValidationError.from_exception_data("sweep", details)
 
 
 def _distribution(value: object) -> Any:
@@ -168,7 +136,7 @@ def _distribution(value: object) -> Any:
     else:
         bounds, problems = validate(tuple[Real, Real], args)
         if problems:
-            raise_problems([((kind, *p), m, r) for p, m, r in problems])
+            reject([((kind, *p), m, r) for p, m, r in problems])
         low, high = bounds
         if not low < high:
             problem = f"low must be below high, got [{fmt(low)}, {fmt(high)}]"
@@ -178,7 +146,7 @@ def _distribution(value: object) -> Any:
             return lambda rng, n: [float(v) for v in np.exp(rng.uniform(math.log(low), math.log(high), size=n))]
         else:
             return lambda rng, n: [float(v) for v in rng.uniform(low, high, size=n)]
-    return raise_problems([((kind,), problem, 2)])
+    return reject([((kind,), problem, 2)])
 
 
 Values = Annotated[tuple[Any, ...], PlainValidator(_values)]

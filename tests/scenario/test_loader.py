@@ -19,7 +19,7 @@ from ergsim.scenario import (
     load_scenario,
 )
 
-from .helpers import PAPER_CONFIG, problems_of, scenario_file, write
+from .helpers import PAPER_CONFIG, ROOT, problems_of, scenario_file, write
 
 # Exp. 3 with every core key, a wall, a sphere and a cylinder; the include path (line 3) is filled in.
 EXAMPLE = """\
@@ -508,3 +508,37 @@ def test_scenario_is_frozen_with_read_only_arrays(tmp_path: Path) -> None:
         s.duration = 1.0  # type: ignore[misc]
     with pytest.raises(ValueError, match="read-only"):
         s.robot.q0[0] = 1.0
+
+
+def test_the_c_loader_reads_every_shipped_file_as_the_python_loader_does(monkeypatch: pytest.MonkeyPatch) -> None:
+    """libyaml's loader (used where PyYAML has it) gives the same values, line marks and problems."""
+    import yaml
+
+    from ergsim.scenario import loader
+
+    assert loader.SAFE_LOADER is getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    shipped = sorted({*ROOT.glob("scenarios/**/*.yaml"), *ROOT.glob("configs/*.yaml"), *ROOT.glob("sweeps/*.yaml")})
+    assert len(shipped) > 20
+    for path in shipped:
+        read = []
+        for cls in (yaml.SafeLoader, loader.SAFE_LOADER):
+            monkeypatch.setattr(loader, "SAFE_LOADER", cls)
+            locations, problems = {}, loader._Problems()
+            data = loader._parse_yaml(path.read_text(encoding="utf-8"), str(path), locations, problems)
+            read.append((data, locations, problems.hard + problems.soft))
+        assert read[0] == read[1], path
+
+
+def test_objects_built_in_code_are_checked_as_loaded_ones_are() -> None:
+    from pydantic import ValidationError
+
+    from ergsim.keys import problems
+    from ergsim.scenario import Rates
+
+    with pytest.raises(ValidationError) as error:
+        Rates(control=1000.0, erg=300.0)
+    assert problems(Rates, error.value) == [
+        (("erg",), "the control rate (1000 Hz) must be a whole multiple of the ERG rate (300 Hz)", 2)
+    ]
+    with pytest.raises(ValidationError):
+        Rates(erg="100")  # strict: a string is not a number
