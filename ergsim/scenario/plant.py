@@ -1,55 +1,21 @@
 """The ``plant:`` section: how the simulated robot differs from the model the ERG and PD+g use.
 
 Everything is off by default (and a scenario without the section runs exactly as before). The
-effects act on the simulated robot only; the ERG's and the controller's model stay nominal.
-
-```yaml
-plant:
-  preset: panda_identified      # ideal (default) or panda_identified; keys given here replace
-                                #   the preset's section of the same name
-  seed: 3                       # the plant's randomness (default: the scenario's seed)
-  friction: gaz2019             # or {model: gaz2019, scale: 0.5, phi1: [...], viscous: [...]}, none
-  payload: {mass: 3.0}          # kg: the real payload (com, inertia: as robot.payload if left out)
-  link_inertials: {relative: 0.1}    # seeded, physical perturbation of every link's inertial
-  torque_interface:             # libfranka, then the wire
-    lowpass_cutoff_hz: 100      # Hz, first-order low-pass (null: none)
-    rate_limit: true            # 1000 Nm/s (max_torque_rate)
-    delay_ticks: 1              # control ticks from the command to the joints
-    packet_loss: 0.0            # probability a command is lost (> 20 in a row: Franka's reflex)
-  sensing:                      # what PD+g and the ERG read
-    q_noise: [1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5]   # rad, standard deviation
-    quantization: 0.0           # rad, encoder step
-    dq: finite_difference       # or true_state
-```
-
-The presets' numbers and their sources: :data:`PRESETS` and the README ("The robot is not the
-model").
+effects act on the simulated robot only; the ERG's and the controller's model stay nominal. An
+example and the presets' sources are in docs/plant.md, every key in docs/scenario-reference.md.
 """
 
 from __future__ import annotations
 
 import copy
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
+import pydantic
 
-from ergsim.scenario.base import (
-    Check,
-    Flag,
-    Integer,
-    NonNegative,
-    Number,
-    Positive,
-    Rule,
-    Spec,
-    Text,
-    Vector,
-    key,
-    spec,
-)
-from ergsim.scenario.errors import KeyPath
-from ergsim.scenario.obstacle import Vec3
+from ergsim.keys import Flag, Integer, NonNegative, Number, Positive, Spec, Text, Vector, key, spec
+
+Vec3 = Vector(3)
 
 FRICTION_MODELS = ("none", "gaz2019")
 DQ_SOURCES = ("true_state", "finite_difference")
@@ -87,11 +53,10 @@ class FrictionSpec(Spec):
     phi3: Vector(7) = key("rad/s, per joint, instead of Gaz et al.'s φ3", None)
     viscous: Vector(7, ge=0) = key("Nm s/rad, viscous damping per joint", (0.0,) * 7)
 
-    def problems(self, check: Check) -> Iterator[Rule]:
-        if self.ok("model") and self.model == "none":
-            for name in ("phi1", "phi2", "phi3"):
-                if self.ok(name) and getattr(self, name) is not None:
-                    yield (name,), "has no effect with model: none (write model: gaz2019)", "warning"
+    @property
+    def unused(self) -> tuple[str, ...]:
+        """The keys given that have no effect (φ with ``model: none``): a warning each."""
+        return tuple(n for n in ("phi1", "phi2", "phi3") if self.model == "none" and getattr(self, n) is not None)
 
     @property
     def active(self) -> bool:
@@ -164,16 +129,16 @@ class PlantSpec(Spec):
     torque_interface: TorqueInterfaceSpec = key("libfranka's filter and rate limit, delay, lost packets", {})
     sensing: SensingSpec = key("measurement noise, quantisation, q̇ from q", {})
 
+    @pydantic.model_validator(mode="before")
     @classmethod
-    def prepare(cls, data: dict[str, Any], check: Check, path: KeyPath | None) -> dict[str, Any]:
+    def _preset(cls, data: Any) -> Any:
         """The preset's sections under the given ones; ``friction: gaz2019`` for ``{model: gaz2019}``."""
+        if not isinstance(data, dict):
+            return data
         preset = data.get("preset", "ideal")
-        for name, section in PRESETS.get(preset, {}).items() if isinstance(preset, str) else ():
-            data.setdefault(name, copy.deepcopy(section))
+        data = {**copy.deepcopy(PRESETS.get(preset, {}) if isinstance(preset, str) else {}), **data}
         if isinstance(data.get("friction"), str):
             data["friction"] = {"model": data["friction"]}
-            if path is not None:
-                check.paths[id(data["friction"])] = (*path, "friction")
         return data
 
     @property
