@@ -39,25 +39,38 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
+import ergsim
+from ergsim import files
 from ergsim.erg.constraints import ObstacleConstraint
 from ergsim.obstacles import KINDS, ObstacleKind, Placement, group
+from ergsim.outputs import OutputError
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotData, RobotModel
 from ergsim.robot.base import BASE_TOLERANCE, base_depth
 from ergsim.robot.body import Body
 from ergsim.robot.capsules import panda_link_radii
 from ergsim.sim.status import REFLEX_KINDS
+from ergsim.sweep.cases import Case as SweepCase
+from ergsim.sweep.results import make_row
+from ergsim.sweep.runner import RunOptions
+from ergsim.sweep.runner import run_case as run_sweep_case
+from ergsim.tables import markdown_lines
 
 #: The terminal sets a campaign compares, by the name used in tables and JSON lines.
 TERMINAL_SETS = {"paper": ("energy",), "default": ("energy", "clearance", "joint_range", "speed")}
 #: The ERG's models of the robot's body a campaign compares: name -> robot.link_radii.
 MODELS = {"segments": "none", "capsules": "panda"}
-#: A violation larger than this counts (m): the tolerance of the paper's wall experiments.
+#: A violation larger than this counts (m): the tolerance of the paper's wall experiments (the
+#: campaigns' verdict and ``ergsim compare``'s counts).
 VIOLATION_TOLERANCE = 0.0005
 DURATION = 4.0  # s per case
 STEP_TIME = 0.1  # s: q_r jumps from the start to the target
 DELTA = 0.01  # m
+#: The configuration files shipped with ergsim (``configs/``: the paper's ERG, the tightenings).
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+#: The first line of a scenario file a campaign writes for ``--case`` (only such files are replaced).
+CASE_HEADER = "# ergsim campaign case"
 
 _KINEMATICS: RobotData | None = None
 
@@ -190,7 +203,6 @@ def sweep_cases(seeds: Sequence[int], terminals: Sequence[str], models: Sequence
     """The campaign as a sweep: one :class:`ergsim.sweep.cases.Case` per run, each scene's
     scenario validated (the scene's parameters are the row's parameter columns)."""
     from ergsim.scenario import scenario_from_document
-    from ergsim.sweep.cases import Case as SweepCase
 
     cases = []
     scenes: dict[int, Case] = {}
@@ -234,10 +246,6 @@ def run_case(seed: int, terminal: str, model: str = "segments") -> dict:
     """Run the case of ``seed`` with the terminal set named ``terminal`` (``paper`` or
     ``default``) and the body model ``model`` (``segments`` or ``capsules``) here, measuring the
     mesh clearances too; return its row (as a campaign writes it)."""
-    from ergsim.sweep.results import make_row
-    from ergsim.sweep.runner import RunOptions
-    from ergsim.sweep.runner import run_case as run_sweep_case
-
     (case,) = sweep_cases([seed], [terminal], [model])
     result = run_sweep_case(case, RunOptions(logs="none"))
     if result.row.get("status") != "failed":
@@ -343,3 +351,89 @@ def table(results: Sequence[dict]) -> list[dict]:
             }
         )
     return rows
+
+
+def manifest(scenes: int, seed: int) -> dict:
+    """The campaign's ``sweep.json``: its scenes, axes and metrics (``ergsim plot`` reads them)."""
+    return {
+        "name": "campaign",
+        "description": f"campaign: {scenes} random static scenes from seed {seed}",
+        "scenes": scenes,
+        "first_seed": seed,
+        "ergsim": ergsim.__version__,
+        "axes": ["zeta", "terminal", "model", "erg_rate", "seed"],
+        "metrics": ["max_violation", "min_clearance", "max_mesh_violation", "time_to_reach_s"],
+    }
+
+
+def paired_sentence(what: str, pair: dict) -> str:
+    """One paragraph of :func:`paired_time_cost`'s figures (``what``: the scenes' group)."""
+    return (
+        f"Same scenes ({what}), ergsim's default set against [energy]: of {pair['scenes']} scenes both reached "
+        f"{pair['both_reached']}, taking a median {pair['median_extra_time_s']:+.2f} s longer "
+        f"(90th percentile {pair['p90_extra_time_s']:+.2f} s; median ratio {pair['median_time_ratio']:.2f}); "
+        f"{pair['only_default_reached']} reached only with the default set, "
+        f"{pair['only_paper_reached']} only with the paper's."
+    )
+
+
+def markdown(rows: list[dict], scenes: int, seed: int, paired: dict[str, dict] | None = None) -> str:
+    """The campaign's ``table.md``: :func:`table`'s rows, then the paired time cost per body model."""
+    columns = (
+        "body model", "terminal set", "runs", "violations > 0.5 mm (model)", "worst (mm)",
+        "mesh violations > 0.5 mm", "worst mesh (mm)", "reached", "median time to reach (s)",
+        "median Δ = 0 share", "runs with limit violations", "failed",
+    )  # fmt: skip
+    cells = [
+        (
+            row["model"],
+            row["sets"],
+            row["runs"],
+            row["violations"],
+            f"{row['worst_violation_mm']:.2f}",
+            row["mesh_violations"],
+            f"{row['worst_mesh_violation_mm']:.2f}",
+            row["reached"],
+            f"{row['median_time_to_reach_s']:.2f}",
+            f"{row['median_dsm_zero_fraction']:.3f}",
+            row["limit_violations"],
+            row["failed"],
+        )
+        for row in rows
+    ]
+    lines = [f"Campaign: {scenes} scenes from seed {seed}.", "", *markdown_lines(columns, cells)]
+    for model, pair in (paired or {}).items():
+        if pair["scenes"]:
+            lines += ["", paired_sentence(model, pair)]
+    return "\n".join(lines)
+
+
+def written_by_campaign(path: Path) -> bool:
+    """Whether ``path`` is a scenario file a campaign wrote (:data:`CASE_HEADER`); never blocks."""
+    try:
+        head = files.read_bytes(path, "scenario", head=64).decode("utf-8", "replace")
+    except files.FileRefused:
+        return False
+    return head.startswith(CASE_HEADER)
+
+
+def write_case_files(documents: dict[Path, dict]) -> None:
+    """Write each scenario document to its file (YAML headed by :data:`CASE_HEADER`); refused
+    (:class:`ergsim.outputs.OutputError`, nothing written) if one of the files exists and was not
+    written by a campaign."""
+    for path in documents:
+        if path.exists() and not written_by_campaign(path):
+            raise OutputError(f"{path}: exists and was not written by ergsim campaign; choose another -o")
+    for path, document in documents.items():
+        path.write_text(f"{CASE_HEADER}\n" + yaml.safe_dump(document, sort_keys=False))
+
+
+def case_documents(case_seed: int, terminals: Sequence[str], models: Sequence[str], output: Path) -> dict[Path, dict]:
+    """The scenario documents of one case (``ergsim campaign --case``), by the file each goes to
+    in ``output``: one per body model and terminal set, to be run with logs and plotted."""
+    case = generate(case_seed)
+    documents = {}
+    for terminal, model in ((t, m) for m in models for t in terminals):
+        name = f"case_{case_seed}_{terminal}" if len(models) == 1 else f"case_{case_seed}_{terminal}_{model}"
+        documents[output / f"{name}.yaml"] = case.scenario(TERMINAL_SETS[terminal], name, model)
+    return documents

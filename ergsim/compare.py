@@ -27,12 +27,11 @@ from typing import Any
 
 import numpy as np
 
+from ergsim.campaign import MODELS, TERMINAL_SETS, VIOLATION_TOLERANCE, generate
 from ergsim.scenario.safety import METHODS
 from ergsim.sim.status import REFLEX_KINDS
 from ergsim.sweep.cases import Case
-
-#: What a compared run violated beyond counts (m): the campaign's tolerance.
-VIOLATION_TOLERANCE = 0.0005
+from ergsim.tables import markdown_table
 
 #: The table's columns: (header with unit, row column, scale).
 COLUMNS: tuple[tuple[str, str, float], ...] = (
@@ -100,7 +99,6 @@ def campaign_cases(
 ) -> list[Case]:
     """The campaign's random static scenes (capsules, the default terminal sets), once per method,
     with the ``--set`` ``overrides`` (``rates.erg=100``) applied to each scene's document."""
-    from ergsim.campaign import MODELS, TERMINAL_SETS, generate
     from ergsim.scenario import parse_override, scenario_from_document
 
     assignments = [parse_override(text) for text in overrides]
@@ -210,10 +208,7 @@ def scenario_table(rows: Sequence[dict[str, Any]]) -> str:
     present = {c[1]: any(row.get(c[1]) is not None for row in rows) for c in COLUMNS}
     present["bench_tick"] = any(row.get("bench_tick_p50_ms") is not None for row in rows)
     columns = [c for c in COLUMNS if present[c[1]]]
-    lines = [
-        "| method | status | " + " | ".join(header for header, _, _ in columns) + " |",
-        "| --- | --- |" + " --- |" * len(columns),
-    ]
+    lines = []
     for row in rows:
         cells = [
             _bench_cell(row.get("bench_tick_p50_ms"), row.get("bench_rate_hz"))
@@ -221,8 +216,8 @@ def scenario_table(rows: Sequence[dict[str, Any]]) -> str:
             else _cell(row.get(column), scale)
             for _, column, scale in columns
         ]
-        lines.append(f"| {row['method']} | {row.get('status')} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        lines.append([row["method"], row.get("status"), *cells])
+    return markdown_table(["method", "status", *(header for header, _, _ in columns)], lines)
 
 
 def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
@@ -231,11 +226,12 @@ def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
     time to reach: q came and stayed within 0.02 rad of where q_v ended) and the median time
     to reach, the median least clearance and the bench's tick (the median of the benched
     scenes' medians, and the rate)."""
-    lines = [
-        "| method | scenes | failed | violations | worst violation (mm) | mesh violations | runs exceeding a limit "
-        "| settled | median time to reach (s) | median least clearance (mm) | tick p50, bench (ms @ rate) |",
-        "| --- |" + " --- |" * 10,
-    ]
+    columns = (
+        "method", "scenes", "failed", "violations", "worst violation (mm)", "mesh violations",
+        "runs exceeding a limit", "settled", "median time to reach (s)", "median least clearance (mm)",
+        "tick p50, bench (ms @ rate)",
+    )  # fmt: skip
+    lines = []
     for method in dict.fromkeys(row["method"] for row in rows):
         mine = [r for r in rows if r["method"] == method]
         done = [r for r in mine if r.get("static_violation") is not None]
@@ -257,8 +253,8 @@ def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
             _cell(float(np.median(clearances)) if clearances else None, 1e3),
             _bench_cell(float(np.median(p50)) if p50 else None, rates[0] if len(set(rates)) == 1 else None),
         ]
-        lines.append(f"| {method} | " + " | ".join(str(c) for c in cells) + " |")
-    return "\n".join(lines)
+        lines.append([method, *cells])
+    return markdown_table(columns, lines)
 
 
 def tables(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str]]:
@@ -291,83 +287,24 @@ def overlay_figures(directory: Path, rows: Sequence[dict[str, Any]], dpi: int | 
     return written
 
 
-def compare_command(
-    paths: Sequence[Path],
-    methods_text: str,
-    overrides: Sequence[str],
-    output: Path,
-    jobs: int,
-    scenes: int,
-    seed: int,
-    resume: bool,
-    force: bool,
-    quiet: bool,
-    bench: bool = True,
-    bench_duration: float | None = None,
-    bench_scenes: int = 3,
-) -> int:
-    """What ``ergsim compare`` does; its exit code (2 for bad input, 1 if a run failed)."""
-    import sys
+def groups(
+    paths: Sequence[Path], methods: Sequence[str], overrides: Sequence[str], scenes: int, seed: int
+) -> list[tuple[str, list[Case], str]]:
+    """The comparison's sweeps, each validated (ScenarioError: every problem): (name, cases,
+    logs kept) for the scenario files (``compare``, every log) and the random scenes
+    (``campaign``, no log)."""
+    found = []
+    if paths:
+        found.append(("compare", scenario_cases(paths, methods, overrides), "all"))
+    if scenes:
+        found.append(("campaign", campaign_cases(scenes, seed, methods, overrides), "none"))
+    return found
 
-    import click
 
-    import ergsim
-    from ergsim.scenario import ScenarioError
-    from ergsim.sweep.command import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, execute, prepare_folder, print_problems
-    from ergsim.sweep.engine import SweepRun
-    from ergsim.sweep.runner import RunOptions
-
-    try:
-        methods = parse_methods(methods_text)
-    except ValueError as error:
-        click.echo(f"error: --methods: {error}", err=True)
-        return EXIT_BAD_INPUT
-    if not paths and not scenes:
-        click.echo("error: give scenario files or --campaign N", err=True)
-        return EXIT_BAD_INPUT
-    try:
-        groups = []
-        if paths:
-            groups.append(("compare", scenario_cases(paths, methods, overrides), "all"))
-        if scenes:
-            groups.append(("campaign", campaign_cases(scenes, seed, methods, overrides), "none"))
-    except ScenarioError as error:
-        print_problems(error.problems, error.warnings)
-        return EXIT_BAD_INPUT
-    from ergsim.cli import _load_average, _measured_on  # the machine header of every measured table
-
-    load_at_start = _load_average()
-    rows: list[dict[str, Any]] = []
-    for name, cases, logs in groups:
-        directory = output if name == "compare" else output / "campaign"
-        prepare_folder(directory, name, resume, force)
-        manifest = {"name": name, "ergsim": ergsim.__version__, "axes": ["scenario", "method"], "methods": methods}
-        options = RunOptions(logs=logs, version=ergsim.__version__)
-        rows.extend(
-            execute(
-                cases, options, directory, SweepRun("local", jobs, None, resume),
-                title=f"compare {name}", manifest=manifest, quiet=quiet, derive=derive,
-            )
-        )  # fmt: skip
-    if bench:
-        import json
-
-        every_case = [case for _, cases, _ in groups for case in cases]
-        echo = None if quiet else (lambda line: click.echo(line, err=True))
-        records = bench_rows(rows, every_case, bench_duration, bench_scenes, echo)
-        measured = _measured_on(load_at_start, _load_average())
-        document = {"ergsim": ergsim.__version__, "measured": measured[-1], "benches": records}
-        (output / "bench.json").write_text(json.dumps(document, indent=1), encoding="utf-8")
-    text = ["\n".join(_measured_on(load_at_start, _load_average())) + "\n"]
+def report(measured: Sequence[str], rows: Sequence[dict[str, Any]]) -> str:
+    """``table.md``: the machine's header (``measured``, :func:`ergsim.bench.report.measured_on`),
+    then a table per scenario group."""
+    text = ["\n".join(measured) + "\n"]
     for group, table in tables(rows):
         text.append(f"## {group}\n\n{table}\n")
-    report = "\n".join(text)
-    (output / "table.md").write_text(report, encoding="utf-8")
-    click.echo(report)
-    if paths:
-        for path in overlay_figures(output, [r for r in rows if r["group"] != "campaign"], dpi=80):
-            click.echo(str(path), err=True)
-    failed = [row for row in rows if row.get("status") in ("failed", "timed_out")]
-    click.echo(f"{len(rows)} run(s) in {output}; {len(failed)} failed or timed out", err=True)
-    del sys
-    return EXIT_FAILED if failed else EXIT_OK
+    return "\n".join(text)

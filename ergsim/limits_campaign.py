@@ -40,10 +40,15 @@ from pathlib import Path
 
 import numpy as np
 
+import ergsim
+from ergsim.campaign import CONFIGS, TERMINAL_SETS, paired_sentence, paired_time_cost
 from ergsim.robot.limits import PandaLimits
+from ergsim.sweep.cases import Case as SweepCase
+from ergsim.sweep.results import make_row
+from ergsim.sweep.runner import RunOptions
+from ergsim.sweep.runner import run_case as run_sweep_case
+from ergsim.tables import markdown_lines
 
-#: The terminal sets compared, by the name used in tables: the paper's and ergsim's default.
-TERMINAL_SETS = {"paper": ("energy",), "default": ("energy", "clearance", "joint_range", "speed")}
 #: The plants compared: name -> the scenario's ``plant`` section (None: the ideal plant).
 PLANTS: dict[str, dict | None] = {"ideal": None, "identified": {"preset": "panda_identified"}}
 #: An excess over a limit larger than this counts (the limit's unit): Nm, rad, rad/s, m/s, rad/s.
@@ -61,7 +66,14 @@ PAPER_KP = (120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0)  # Nm/rad
 PAPER_KD = (8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0)  # Nm s/rad
 PAPER_GAINS_SHARE = 1.0 / 3.0  # of the scenes run with the paper's gains
 Q0 = (0.0, -0.7854, 0.0, -2.3562, 0.0, 1.5708, 0.7854)  # rad
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+#: The units of the limits' excesses, for the table's headers.
+LIMIT_UNITS = {
+    "torque": "Nm",
+    "joint_position": "rad",
+    "joint_velocity": "rad/s",
+    "ee_linear_velocity": "m/s",
+    "ee_angular_velocity": "rad/s",
+}
 
 
 @dataclass(frozen=True)
@@ -178,7 +190,6 @@ def sweep_cases(
     ``includes`` (configuration files, absolute paths) merged into every one and ``overrides``
     (``--set``, e.g. the ERG's tightening or a plant effect) applied to every one."""
     from ergsim.scenario import scenario_from_document
-    from ergsim.sweep.cases import Case as SweepCase
 
     cases = []
     scenes: dict[int, Case] = {}
@@ -214,10 +225,6 @@ def derive(case, row: dict) -> dict:
 def run_case(seed: int, terminal: str, plant: str = "ideal") -> dict:
     """Run the case of ``seed`` with the terminal set named ``terminal`` (``paper`` or
     ``default``) on ``plant`` here; return its row (as a campaign writes it)."""
-    from ergsim.sweep.results import make_row
-    from ergsim.sweep.runner import RunOptions
-    from ergsim.sweep.runner import run_case as run_sweep_case
-
     (case,) = sweep_cases([seed], [terminal], [plant])
     result = run_sweep_case(case, RunOptions(logs="none"))
     if result.row.get("status") != "failed":
@@ -274,3 +281,65 @@ def table(results: Sequence[dict]) -> list[dict]:
             row[f"{limit}_worst"] = max(excesses, default=0.0)
         rows.append(row)
     return rows
+
+
+def manifest(scenes: int, seed: int, includes: Sequence[str], overrides: Sequence[str]) -> dict:
+    """The limits campaign's ``sweep.json``: its scenes, what was merged in, axes and metrics."""
+    return {
+        "name": "campaign",
+        "description": f"limits campaign: {scenes} random scenes from seed {seed}",
+        "kind": "limits",
+        "scenes": scenes,
+        "first_seed": seed,
+        "includes": list(includes),
+        "overrides": list(overrides),
+        "ergsim": ergsim.__version__,
+        "axes": ["shape", "terminal", "plant", "erg_rate", "gain_scale", "payload_mass", "seed"],
+        "metrics": [f"max_violation.{limit}" for limit in LIMIT_TOLERANCES] + ["time_to_reach_s"],
+    }
+
+
+def markdown(
+    rows: list[dict], scenes: int, seed: int, results: Sequence[dict], terminals: Sequence[str], plants: Sequence[str]
+) -> str:
+    """The limits campaign's ``table.md``: :func:`table`'s rows, then, with both terminal sets,
+    the paired time cost per plant."""
+    names = list(LIMIT_TOLERANCES)
+    columns = [
+        "plant", "terminal set", "runs",
+        *(f"{name} > {LIMIT_TOLERANCES[name]:g} (runs, worst {LIMIT_UNITS[name]})" for name in names),
+        "runs with reflexes (reflexes)", "reached", "time to reach, median / p90 (s)", "failed",
+    ]  # fmt: skip
+    cells = [
+        (
+            row["plant"],
+            row["sets"],
+            row["runs"],
+            *(f"{row[f'{name}_runs']} ({row[f'{name}_worst']:.4g})" for name in names),
+            f"{row['reflex_runs']} ({row['reflexes']})",
+            row["reached"],
+            f"{row['median_time_to_reach_s']:.2f} / {row['p90_time_to_reach_s']:.2f}",
+            row["failed"],
+        )
+        for row in rows
+    ]
+    lines = [f"Limits campaign: {scenes} scenes from seed {seed}.", "", *markdown_lines(columns, cells)]
+    if len(terminals) == 2:
+        for plant in plants:
+            pair = paired_time_cost(results, group=("plant", plant))
+            if pair["scenes"]:
+                lines += ["", paired_sentence(f"{plant} plant", pair)]
+    return "\n".join(lines)
+
+
+def case_documents(
+    case_seed: int, terminals: Sequence[str], plants: Sequence[str], includes: Sequence[str], output: Path
+) -> dict[Path, dict]:
+    """The scenario documents of one limits case (``--case``), by the file each goes to in
+    ``output``: one per plant and terminal set (written by :func:`ergsim.campaign.write_case_files`)."""
+    case = generate(case_seed)
+    documents = {}
+    for terminal, plant in ((t, p) for p in plants for t in terminals):
+        name = f"limits_case_{case_seed}_{terminal}_{plant}"
+        documents[output / f"{name}.yaml"] = case.scenario(TERMINAL_SETS[terminal], plant, name, includes)
+    return documents

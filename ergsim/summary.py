@@ -24,6 +24,8 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from ergsim.tables import markdown_table
+
 #: "Near a person": the robot's body within this of some body part, m (the ``near_*`` metrics).
 NEAR_PERSON = 0.5
 
@@ -435,10 +437,11 @@ def metric_help(obstacle_kinds: Sequence[str] = ()) -> list[tuple[str, str, str,
 def metrics_markdown(obstacle_kinds: Sequence[str]) -> str:
     """The metric list of the README (and of ``ergsim metrics --markdown``): one table row per
     metric ``expect:`` can name."""
-    lines = ["| check | unit | a bare number is | what |", "| --- | --- | --- | --- |"]
-    for path, unit, side, description in metric_help(obstacle_kinds):
-        lines.append(f"| `{path}` | {unit or '–'} | {side} | {description} |")
-    return "\n".join(lines)
+    rows = metric_help(obstacle_kinds)
+    return markdown_table(
+        ("check", "unit", "a bare number is", "what"),
+        ((f"`{path}`", unit or "–", side, description) for path, unit, side, description in rows),
+    )
 
 
 # -- a summary as one row (sweeps) ---------------------------------------------------------------

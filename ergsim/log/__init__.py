@@ -7,7 +7,7 @@ reads it back (also when it was cut short, and also logs of the older JSON forma
 typed messages. :mod:`ergsim.log.scene` builds the 3-D scene (``/scene``, ``/scene/robot``,
 ``/scene/body``, ``/tf``). :mod:`ergsim.log.live` serves a run on Foxglove's WebSocket server,
 :mod:`ergsim.log.layout` builds a Foxglove layout, :mod:`ergsim.log.export` writes a ROS 2 bag and
-:mod:`ergsim.log.bench` times the writing (``ergsim bench --log``).
+:mod:`ergsim.bench.log` times the writing (``ergsim bench --log``).
 """
 
 from __future__ import annotations

@@ -1,54 +1,47 @@
-"""``ergsim sweep``: what the command does between the command line and the engine."""
+"""What ``ergsim sweep`` (and the campaigns and compare, sweeps too) do between the command line
+and the engine: the sweep's folder, its cases run with progress, its table. Nothing here prints
+or exits: the command line (:mod:`ergsim.cli`) does, from what these return or raise."""
 
 from __future__ import annotations
 
-import sys
+import shutil
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
-import click
-
-from ergsim.jobs import Interrupted
-from ergsim.scenario.errors import Problem, report_lines
-from ergsim.sweep.cases import Case
+import ergsim
+from ergsim.outputs import OutputError, prepare_output
+from ergsim.scenario.errors import Problem
+from ergsim.sweep.cases import Case, params_columns
 from ergsim.sweep.engine import Derive, Progress, SweepRun, run_sweep
-from ergsim.sweep.results import ROWS, default_columns, markdown_table
+from ergsim.sweep.results import ROWS, default_columns, markdown_table, resumable_rows
 from ergsim.sweep.runner import RunOptions
-
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-
-
-def print_problems(problems: Sequence[Problem], warnings: Sequence[Problem] = ()) -> None:
-    for line in report_lines(problems, warnings):
-        click.echo(line, err=True)
+from ergsim.sweep.spec import SweepSpec
 
 
 def prepare_folder(directory: Path, name: str, resume: bool, force: bool) -> None:
     """Make ``directory`` the sweep's folder: an earlier sweep's rows are continued
-    (``resume``), replaced (``force``) or, neither asked for, a bad-input error (exit 2);
+    (``resume``), replaced (``force``) or, neither asked for, :class:`OutputError` (bad input);
     nothing a user wrote is overwritten."""
-    from ergsim.outputs import OutputError, prepare_output
-
     rows = directory / ROWS
     if rows.exists() and not (resume or force):
-        click.echo(
-            f"error: {directory}: holds the rows of an earlier sweep; pass --resume to continue it "
-            "or --force to start over",
-            err=True,
+        raise OutputError(
+            f"{directory}: holds the rows of an earlier sweep; pass --resume to continue it or --force to start over"
         )
-        sys.exit(EXIT_BAD_INPUT)
-    try:
-        prepare_output(directory, name, force)
-    except OutputError as error:
-        click.echo(f"error: {error}", err=True)
-        sys.exit(EXIT_BAD_INPUT)
+    prepare_output(directory, name, force)
     if force and not resume:
-        import shutil
-
         for stale in (rows, directory / "rows.parquet", directory / "table.md"):
             stale.unlink(missing_ok=True)
         shutil.rmtree(directory / "logs", ignore_errors=True)
+
+
+def announcement(cases: Sequence[Case], directory: Path, run: SweepRun, title: str) -> str:
+    """The line said before a sweep runs: its cases, those kept from an earlier run, where."""
+    kept = len(resumable_rows(directory, cases)) if run.resume else 0
+    where = run.executor if run.address is None else f"{run.executor} at {run.address}"
+    resumed = f", {kept} kept from the earlier run" if kept else ""
+    return f"{title}: {len(cases)} case(s){resumed}; {run.workers} worker(s) ({where}) -> {directory}"
 
 
 def execute(
@@ -57,66 +50,55 @@ def execute(
     directory: Path,
     run: SweepRun,
     *,
-    title: str,
     manifest: dict[str, Any],
-    quiet: bool,
+    progress: TextIO | None,
     derive: Derive | None = None,
 ) -> list[dict[str, Any]]:
-    """Run the cases with a progress line per case (unless ``quiet``); on Ctrl-C exit 130
-    with every finished row kept."""
-    from ergsim.sweep.results import resumable_rows
-
+    """Run the cases, a progress line per case on ``progress`` (None: none); on Ctrl-C
+    :class:`ergsim.jobs.Interrupted` with every finished row kept in ``directory``."""
     kept = len(resumable_rows(directory, cases)) if run.resume else 0
-    where = run.executor if run.address is None else f"{run.executor} at {run.address}"
-    resumed = f", {kept} kept from the earlier run" if kept else ""
-    click.echo(f"{title}: {len(cases)} case(s){resumed}; {run.workers} worker(s) ({where}) -> {directory}", err=True)
-    progress = Progress(len(cases), kept, None if quiet else sys.stderr)
-    try:
-        return run_sweep(cases, options, directory, run, manifest=manifest, derive=derive, progress=progress)
-    except Interrupted as interrupted:
-        click.echo(
-            f"\ninterrupted: {len(interrupted.results)} finished row(s) kept in {directory / ROWS} "
-            "(--resume continues)",
-            err=True,
-        )
-        sys.exit(EXIT_INTERRUPTED)
+    lines = Progress(len(cases), kept, progress)
+    return run_sweep(cases, options, directory, run, manifest=manifest, derive=derive, progress=lines)
 
 
-def sweep_command(path: Path, output: Path, run: SweepRun, quiet: bool, force: bool, dry_run: bool) -> None:
-    import ergsim
-    from ergsim.scenario import ScenarioError
-    from ergsim.sweep.cases import file_cases, params_columns
-    from ergsim.sweep.spec import read_sweep
+@dataclass(frozen=True)
+class SweepFile:
+    """A sweep file read and expanded: its spec, its validated cases, their warnings."""
 
-    try:
-        spec = read_sweep(path)
-        click.echo(f"sweep {spec.name}: {spec.describe_size()}", err=True)
-        cases, warnings = file_cases(spec)
-    except ScenarioError as error:
-        print_problems(error.problems, error.warnings)
-        sys.exit(EXIT_BAD_INPUT)
-    if not quiet:
-        print_problems((), warnings)
-    if dry_run:
-        for case in cases:
-            click.echo(f"{case.name}: " + ", ".join(f"{k}={v}" for k, v in case.params.items()))
-        return
-    directory = output / spec.name
-    prepare_folder(directory, spec.name, run.resume, force)
-    options = RunOptions(logs=spec.logs, timeout_s=spec.timeout_s, version=ergsim.__version__)
-    manifest = {
-        "sweep": str(path),
-        "name": spec.name,
-        "description": spec.description,
-        "ergsim": ergsim.__version__,
-        "axes": params_columns(cases),
-        "metrics": list(spec.metrics),
-    }
-    rows = execute(cases, options, directory, run, title=f"sweep {spec.name}", manifest=manifest, quiet=quiet)
-    metrics = list(spec.metrics) or default_columns(rows)
-    text = markdown_table(rows, params_columns(cases), metrics)
+    path: Path
+    spec: SweepSpec
+    cases: list[Case]
+    warnings: Sequence[Problem]
+
+    @property
+    def options(self) -> RunOptions:
+        return RunOptions(logs=self.spec.logs, timeout_s=self.spec.timeout_s, version=ergsim.__version__)
+
+    @property
+    def manifest(self) -> dict[str, Any]:
+        return {
+            "sweep": str(self.path),
+            "name": self.spec.name,
+            "description": self.spec.description,
+            "ergsim": ergsim.__version__,
+            "axes": params_columns(self.cases),
+            "metrics": list(self.spec.metrics),
+        }
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """A finished sweep: its rows, its Markdown table (also in ``table.md``), the failed rows."""
+
+    rows: list[dict[str, Any]]
+    table: str
+    failed: list[dict[str, Any]]
+
+
+def finish(sweep: SweepFile, directory: Path, rows: list[dict[str, Any]]) -> SweepOutcome:
+    """Write the sweep's table (``table.md``) of its metrics; the rows that failed or timed out."""
+    metrics = list(sweep.spec.metrics) or default_columns(rows)
+    text = markdown_table(rows, params_columns(sweep.cases), metrics)
     (directory / "table.md").write_text(text + "\n", encoding="utf-8")
-    click.echo(text)
     failed = [row for row in rows if row.get("status") in ("failed", "timed_out")]
-    click.echo(f"{len(rows)} row(s) in {directory / 'rows.parquet'}; {len(failed)} failed or timed out", err=True)
-    sys.exit(EXIT_FAILED if failed else EXIT_OK)
+    return SweepOutcome(rows, text, failed)

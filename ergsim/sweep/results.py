@@ -21,7 +21,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from ergsim import files
+from ergsim import files, tables
 from ergsim.sweep.cases import Case
 from ergsim.sweep.runner import CaseResult
 
@@ -211,10 +211,7 @@ def markdown_table(rows: Sequence[dict[str, Any]], parameters: Sequence[str], me
         return f"{name} ({unit})" if unit else name
 
     columns = ["case", *parameters, "status", *metrics]
-    lines = ["| " + " | ".join(header(c) for c in columns) + " |", "|" + " --- |" * len(columns)]
-    for row in rows:
-        lines.append("| " + " | ".join(_cell(row.get(c)) for c in columns) + " |")
-    return "\n".join(lines)
+    return tables.markdown_table([header(c) for c in columns], ([_cell(row.get(c)) for c in columns] for row in rows))
 
 
 def _cell(value: Any) -> str:

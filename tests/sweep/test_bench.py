@@ -2,7 +2,7 @@
 
 import pytest
 
-from ergsim.sweep.bench import bench_cases, bench_sweeps
+from ergsim.bench.sweeps import bench_cases, bench_sweeps
 
 
 def test_bench_cases_differ_only_in_the_wall_margin():

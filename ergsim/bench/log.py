@@ -25,6 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ergsim.build import build_world, plant_for
+from ergsim.log import RunLog
+from ergsim.log.scene import scene_update, transforms
+from ergsim.observers import Measure, SceneSampler
+from ergsim.simulation import run_episode
+
 #: The shape of Exp. 6's messages.
 JOINTS = 7
 TERMS = ("torque", "joint_position", "joint_velocity", "ee_velocity", "terminal_energy", "head", "upper", "lower")
@@ -80,8 +86,6 @@ class _OldJson:
 def encoding_costs(repeats: int = 20_000) -> Costs:
     """Median wall time (µs) of writing one joint state, ERG state and clearance message, and one
     /tf of 10 frames, in both formats."""
-    from ergsim.log import RunLog
-    from ergsim.log.scene import transforms
 
     rng = np.random.default_rng(0)
     q, dq, tau = rng.normal(size=JOINTS), rng.normal(size=JOINTS), rng.normal(size=JOINTS)
@@ -209,11 +213,6 @@ class _TimedLog:
 def run_costs(scenario, duration: float, repeats: int = 2000) -> RunCosts:
     """Run ``scenario`` for ``duration`` s with its log (written to a temporary folder), timing
     every write of the log; and time building the scene sampler's /tf and /scene messages at q0."""
-    from ergsim.build import build_world, plant_for
-    from ergsim.log import RunLog
-    from ergsim.log.scene import scene_update, transforms
-    from ergsim.observers import Measure, SceneSampler
-    from ergsim.simulation import run_episode
 
     world = build_world(scenario)
     episode = world.start()

@@ -15,6 +15,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ergsim.campaign import CONFIGS
+from ergsim.scenario import scenario_from_document
 from ergsim.sweep.cases import Case
 from ergsim.sweep.engine import SweepRun, run_sweep
 from ergsim.sweep.runner import RunOptions
@@ -47,9 +49,6 @@ class SweepTiming:
 
 def bench_cases(count: int, duration: float) -> list[Case]:
     """``count`` cases of the bench scenario, ``duration`` s each, differing in ζ (m)."""
-    from ergsim.campaign import CONFIGS
-    from ergsim.scenario import scenario_from_document
-
     cases = []
     for index in range(count):
         document = {**_SCENARIO, "include": str(CONFIGS / "erg_paper.yaml"), "duration": duration}
