@@ -20,9 +20,11 @@ $(STAMP): pyproject.toml CMakeLists.txt $(wildcard src/erg_kernel/*)
 run: setup
 	$(BIN)/ergsim run scenarios/exp3_wall_with_dsm.yaml --plot
 
+# Style, then the import layers of .importlinter (docs/architecture.md#layers).
 lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports --no-cache
 
 # Lint, the whole suite (on both cores: pytest-xdist, the tests sharing a module's fixture or a
 # Ray instance kept on one worker), the paper's experiments replayed against their claims, 20

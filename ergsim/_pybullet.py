@@ -12,6 +12,8 @@ import sys
 
 
 def _import_quietly():
+    # The import is this module's purpose: PyBullet prints its build time on stderr when imported,
+    # so it is imported here with stderr pointed at /dev/null.
     try:
         sys.stderr.flush()
         saved = os.dup(2)

@@ -22,6 +22,7 @@ import dataclasses
 import json
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -43,12 +44,13 @@ from ergsim.erg.constraints import (
 )
 from ergsim.erg.constraints.terminal_limits import LinearisedTail
 from ergsim.erg.native import NativeGovernor, kernel_governor
+from ergsim.log import layout
 from ergsim.obstacles import KINDS
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
 from ergsim.robot.body import Body
 from ergsim.robot.perturbation import PlantDescription, perturbed_inertials
 from ergsim.safety import SafetyLayer
-from ergsim.scenario import PayloadSpec, PlantSpec, Scenario
+from ergsim.scenario import PayloadSpec, PlantSpec, Scenario, load_scenario
 from ergsim.scenario.base import dump
 from ergsim.sim.environment import Environment
 from ergsim.sim.friction import JointFriction
@@ -116,6 +118,7 @@ class World:
                 perception_every=self.perception_every,
                 seed=scenario.seed,
                 control_period=self.control_period,
+                kinds=KINDS,
             )
         reference: Callable[[float], np.ndarray]
         if scenario.reference.pose is not None:
@@ -541,3 +544,12 @@ def plant_for(episode: Episode, mesh: bool = False) -> Iterator[tuple[PyBulletPl
         finally:
             if meshes is not None:
                 meshes.close()
+
+
+def layout_for_scenario(path: Path | str) -> layout.fl.Layout:
+    """The Foxglove layout (:mod:`ergsim.log.layout`) for a run of the scenario file: its DSM
+    terms, obstacles and speed limits, from its world."""
+    world = build_world(load_scenario(path))
+    episode = world.start()
+    terms = episode.governor.term_names if episode.governor is not None else ()
+    return layout.build(terms, [o.name for o in episode.true_obstacles], world.limits.dq_max.tolist())

@@ -50,6 +50,7 @@ from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotData, Robo
 from ergsim.robot.base import BASE_TOLERANCE, base_depth
 from ergsim.robot.body import Body
 from ergsim.robot.capsules import panda_link_radii
+from ergsim.scenario import scenario_from_document
 from ergsim.sim.status import REFLEX_KINDS
 from ergsim.sweep.cases import Case as SweepCase
 from ergsim.sweep.results import make_row
@@ -202,7 +203,6 @@ def jobs(seeds: Sequence[int], terminals: Sequence[str], models: Sequence[str] =
 def sweep_cases(seeds: Sequence[int], terminals: Sequence[str], models: Sequence[str] = ("segments",)) -> list:
     """The campaign as a sweep: one :class:`ergsim.sweep.cases.Case` per run, each scene's
     scenario validated (the scene's parameters are the row's parameter columns)."""
-    from ergsim.scenario import scenario_from_document
 
     cases = []
     scenes: dict[int, Case] = {}

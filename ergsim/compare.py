@@ -27,7 +27,13 @@ from typing import Any
 
 import numpy as np
 
+from ergsim.bench import bench_scenario
 from ergsim.campaign import MODELS, TERMINAL_SETS, VIOLATION_TOLERANCE, generate
+from ergsim.scenario import parse_override, scenario_from_document
+from ergsim.scenario.base import suggest
+from ergsim.scenario.errors import OVERRIDE_FILE
+from ergsim.scenario.loader import ScenarioBase
+from ergsim.scenario.motion import trace_files
 from ergsim.scenario.safety import METHODS
 from ergsim.sim.status import REFLEX_KINDS
 from ergsim.sweep.cases import Case
@@ -62,14 +68,11 @@ def parse_methods(text: str) -> list[str]:
         raise ValueError("no method given")
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
-        from ergsim.scenario.base import suggest
-
         raise ValueError(f"unknown method {unknown[0]!r}{suggest(unknown[0], METHODS)}")
     return list(dict.fromkeys(methods))
 
 
 def _case(index: int, scenario: Any, method: str, source: str, group: str) -> Case:
-    from ergsim.scenario.motion import trace_files
 
     document = dict(scenario.resolved)
     name = f"{scenario.name}_{method}"
@@ -82,8 +85,6 @@ def _case(index: int, scenario: Any, method: str, source: str, group: str) -> Ca
 
 def scenario_cases(paths: Sequence[Path], methods: Sequence[str], overrides: Sequence[str] = ()) -> list[Case]:
     """One case per scenario file and method, each validated (ScenarioError: every problem)."""
-    from ergsim.scenario.errors import OVERRIDE_FILE
-    from ergsim.scenario.loader import ScenarioBase
 
     cases = []
     for path in paths:
@@ -99,7 +100,6 @@ def campaign_cases(
 ) -> list[Case]:
     """The campaign's random static scenes (capsules, the default terminal sets), once per method,
     with the ``--set`` ``overrides`` (``rates.erg=100``) applied to each scene's document."""
-    from ergsim.scenario import parse_override, scenario_from_document
 
     assignments = [parse_override(text) for text in overrides]
     cases = []
@@ -149,8 +149,6 @@ def bench_rows(
     (for ``duration`` s, default the whole scenario; of the campaign's scenes, the first
     ``campaign_scenes``), one after the other, and add :data:`BENCH_COLUMNS` to the matching
     ``rows``; ``none`` has no layer to time. Returns one record per bench (the full statistics)."""
-    from ergsim.bench import bench_scenario
-    from ergsim.scenario import scenario_from_document
 
     by_key = {(row.get("group"), row.get("scenario"), row.get("method")): row for row in rows}
     scenes: dict[str, list[str]] = {}
@@ -271,6 +269,7 @@ def overlay_figures(directory: Path, rows: Sequence[dict[str, Any]], dpi: int | 
     """The least clearance and end-effector speed figure and the clearances of each scenario,
     the methods' logs overlaid,
     into ``directory/figures/<scenario>/``; the written files."""
+    # deferred: matplotlib loads only to draw (ergsim bench imports this module too)
     from ergsim.plot import plot_logs
 
     written: list[Path] = []

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 
@@ -69,7 +70,6 @@ def shorten(text: str, limit: int = EXCERPT_CHARS) -> str:
 def _digits(value: int) -> int:
     """The number of decimal digits of ``value`` (without writing it out: Python refuses to
     write integers of more than 4300 digits)."""
-    import math
 
     size = abs(value)
     digits = max(1, math.floor((size.bit_length() - 1) * math.log10(2)) + 1)

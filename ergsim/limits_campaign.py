@@ -43,6 +43,7 @@ import numpy as np
 import ergsim
 from ergsim.campaign import CONFIGS, TERMINAL_SETS, paired_sentence, paired_time_cost
 from ergsim.robot.limits import PandaLimits
+from ergsim.scenario import scenario_from_document
 from ergsim.sweep.cases import Case as SweepCase
 from ergsim.sweep.results import make_row
 from ergsim.sweep.runner import RunOptions
@@ -189,7 +190,6 @@ def sweep_cases(
     scenario validated (the scene's parameters are the row's parameter columns), with
     ``includes`` (configuration files, absolute paths) merged into every one and ``overrides``
     (``--set``, e.g. the ERG's tightening or a plant effect) applied to every one."""
-    from ergsim.scenario import scenario_from_document
 
     cases = []
     scenes: dict[int, Case] = {}

@@ -24,6 +24,9 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
+from ergsim.sim.status import REFLEX_KINDS, REFLEX_UNITS
 from ergsim.tables import markdown_table
 
 #: "Near a person": the robot's body within this of some body part, m (the ``near_*`` metrics).
@@ -96,7 +99,6 @@ class TickStats(_Part):
     @classmethod
     def of(cls, values: Sequence[float]) -> TickStats | None:
         """The statistics of ``values`` (ms); None for none."""
-        import numpy as np
 
         array = np.asarray(values, dtype=float)
         if array.size == 0:
@@ -367,7 +369,6 @@ def _expand(path: str, item: dataclasses.Field, names: dict[str, Sequence[str]])
 def _names(
     obstacle_names: Sequence[str], perceived_names: Sequence[str], obstacle_kinds: Sequence[str]
 ) -> dict[str, Sequence[str]]:
-    from ergsim.sim.status import REFLEX_KINDS
 
     return {
         "obstacles": tuple(obstacle_names),
@@ -415,7 +416,6 @@ def is_lower_bound(check: str) -> bool:
 def metric_help(obstacle_kinds: Sequence[str] = ()) -> list[tuple[str, str, str, str]]:
     """(path, unit, bound side, description) of every metric ``expect:`` can name, with
     ``<obstacle>``, ``<body part>`` and ``<kind or obstacle>`` standing for names."""
-    from ergsim.sim.status import REFLEX_KINDS
 
     placeholders = {"obstacles": "<obstacle>", "perceived": "<body part>", "violations": "<limit, kind or obstacle>"}
     names = f" (limits: {', '.join(REFLEX_KINDS)}; kinds, the worst obstacle of the kind: {', '.join(obstacle_kinds)})"
@@ -488,7 +488,6 @@ def column_unit(column: str) -> str:
     """The unit of a row column (:func:`flatten`) from the declarations: ``"m"`` for
     ``min_clearance.wall``, ``"Nm"`` for ``max_violation.torque``, ``""`` if it has none or is
     not a summary column."""
-    from ergsim.sim.status import REFLEX_UNITS
 
     parts = column.split(".")
     cls: type | None = Summary

@@ -18,8 +18,8 @@ from ergsim.erg.constraints import (
     TorqueConstraint,
 )
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
-from ergsim.sim import PyBulletPlant
 from ergsim.sim.loop import ClosedLoop
+from ergsim.sim.plant import PyBulletPlant
 from ergsim.sim.reference import StepReference
 
 KP = [120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0]

@@ -15,14 +15,22 @@ step) from C++. Numbers to compare between runs on one machine, never asserted.
 
 from __future__ import annotations
 
+import json
 import math
+import subprocess
+import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+import ergsim.sim.plant as plant_module
 from ergsim.build import build_world, plant_for
+from ergsim.erg.native import NativeGovernor, native_module
 from ergsim.log.schemas import COMPUTE_BREAKDOWN
+from ergsim.run import run_scenario
 from ergsim.scenario import Scenario
 from ergsim.simulation import run_episode
 from ergsim.summary import TickStats
@@ -113,7 +121,6 @@ def floor_ms(scenario: Scenario, repeats: int = 300, steps: int = 100) -> np.nda
     """Wall times (ms) of ``repeats`` rollouts of ``steps`` bare Pinocchio steps (gravity + aba,
     symplectic Euler at the scenario's prediction step) in C++ for the scenario's robot, from its
     q0 with q_v = q0 + 0.1 rad; None where the compiled kernel is not built."""
-    from ergsim.erg.native import NativeGovernor, native_module
 
     if native_module() is None or scenario.safety_method != "erg":
         return None
@@ -211,7 +218,6 @@ class WholeRunTimer:
         self._patched = None
 
     def __call__(self, loop, observers: tuple) -> tuple:
-        import ergsim.sim.plant as plant_module
 
         clock = self.clock
         if loop.governor is not None:
@@ -271,9 +277,6 @@ def whole_run_child(scenario: Scenario, marks: dict[str, float], output: str, re
     parent's ``time.time()`` when it started this process; ``marks["command"]`` and
     ``marks["loaded"]`` when the command began and when the scenario was loaded), the simulated
     time and the ERG ticks."""
-    from pathlib import Path
-
-    from ergsim.run import run_scenario
 
     timer = WholeRunTimer()
     ticks = _Ticks()
@@ -345,11 +348,6 @@ def bench_whole_run(path, overrides: tuple[str, ...] = (), repeats: int = 3) -> 
     """Run the scenario file ``path`` ``repeats`` times as ``ergsim run`` does, each in a fresh
     process (``ergsim bench --whole-run-child``), its log written to a temporary folder; return the
     medians of the parts, of the wall time (start to exit) and of the floor, each measured in its run."""
-    import json
-    import subprocess
-    import sys
-    import tempfile
-    from pathlib import Path
 
     runs = []
     with tempfile.TemporaryDirectory(prefix="ergsim-whole-") as folder:

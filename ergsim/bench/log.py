@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from mcap.writer import CompressionType, Writer
 
 from ergsim.build import build_world, plant_for
 from ergsim.log import RunLog
@@ -60,7 +61,6 @@ class _OldJson:
     stamp, JSON-encoded (compact, no NaN), added to the Python mcap writer (zstd chunks)."""
 
     def __init__(self) -> None:
-        from mcap.writer import CompressionType, Writer
 
         self.encode = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode
         self.writer = Writer(io.BytesIO(), chunk_size=256 * 1024, compression=CompressionType.ZSTD)

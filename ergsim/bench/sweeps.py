@@ -19,6 +19,7 @@ from ergsim.campaign import CONFIGS
 from ergsim.scenario import scenario_from_document
 from ergsim.sweep.cases import Case
 from ergsim.sweep.engine import SweepRun, run_sweep
+from ergsim.sweep.executors import start_local_ray
 from ergsim.sweep.runner import RunOptions
 
 #: The Exp. 3 wall and one joint step (the scenario of the sweep tests).
@@ -65,9 +66,8 @@ def time_sweep(cases: list[Case], executor: str, workers: int) -> tuple[float, f
     """(wall time of running ``cases``, of starting the Ray instance first; 0 for local), s."""
     startup = 0.0
     if executor == "ray":
+        # optional dependency (ergsim[ray]): only the Ray executor imports it
         import ray
-
-        from ergsim.sweep.executors import start_local_ray
 
         start = time.perf_counter()
         start_local_ray(workers)

@@ -85,6 +85,7 @@ def msg_folder() -> Path:
 
 def typestore():
     """rosbags' ROS 2 type store with ``ergsim_msgs`` added from its ``.msg`` files."""
+    # deferred: rosbags loads only for ergsim export --ros2
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores(DISTRO))
@@ -283,6 +284,7 @@ def export_ros2(log: Path | str, out: Path | str) -> ExportResult:
         ExportError: ``out`` exists (nothing is overwritten).
         LogError: the log cannot be read.
     """
+    # deferred: rosbags loads only for ergsim export --ros2
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
     from rosbags.rosbag2 import Writer
     from rosbags.rosbag2.enums import StoragePlugin

@@ -11,16 +11,15 @@ The layout (Foxglove: *Layouts* → *Import from file*) shows:
 
 A map entry is addressed as Foxglove reads a protobuf map, a list of {key, value}:
 ``/erg/state.delta_terms[:]{key=="torque"}.value``. The names come from a log (its channels'
-metadata: :func:`layout_for`) or from a scenario (:func:`layout_for_scenario`);
-``docs/foxglove-layout.json`` is Exp. 6's, written by ``python -m ergsim.log.layout``.
+metadata: :func:`layout_for`) or from a scenario's world (:func:`build`, through
+:func:`ergsim.build.layout_for_scenario`); ``docs/foxglove-layout.json`` is Exp. 6's, written by
+``python -m ergsim.cli.layout``.
 """
 
 from __future__ import annotations
 
 import json
-import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 import foxglove.layouts as fl
 
@@ -130,17 +129,6 @@ def layout_for(contents, speed_limits: Sequence[float]) -> fl.Layout:
     )
 
 
-def layout_for_scenario(path: Path | str) -> fl.Layout:
-    """The layout for a run of the scenario file (its DSM terms, obstacles and speed limits)."""
-    from ergsim.build import build_world
-    from ergsim.scenario import load_scenario
-
-    world = build_world(load_scenario(path))
-    episode = world.start()
-    terms = episode.governor.term_names if episode.governor is not None else ()
-    return build(terms, [o.name for o in episode.true_obstacles], world.limits.dq_max.tolist())
-
-
 def text(layout: fl.Layout) -> str:
     """The layout file's text: its JSON, indented, ending with a newline."""
     return json.dumps(json.loads(layout.to_json()), indent=2, ensure_ascii=False) + "\n"
@@ -172,18 +160,3 @@ def topic_of(path: str) -> str:
     """The topic of a FoxQL path: what comes before its first field (``/erg/state.delta`` →
     ``/erg/state``)."""
     return path.split(".", 1)[0]
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m ergsim.log.layout [SCENARIO] [OUT]``: write the layout of a scenario's runs
-    (default Exp. 6 into docs/foxglove-layout.json)."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    scenario = args[0] if args else DOCS_SCENARIO
-    out = Path(args[1] if len(args) > 1 else DOCS_LAYOUT)
-    out.write_text(text(layout_for_scenario(scenario)), encoding="utf-8")
-    print(f"{out}: the Foxglove layout of {scenario}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

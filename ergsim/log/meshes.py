@@ -47,6 +47,7 @@ def link_shapes(urdf: str, exclude_frames: frozenset[str] = frozenset()) -> list
 
     Raises ValueError for a shape of a kind ergsim does not draw (a convex hull, a height field).
     """
+    # deferred: coal and Pinocchio load only to read the URDF's meshes (import ergsim.log stays light)
     import coal
     import pinocchio as pin
 

@@ -37,6 +37,7 @@ class SchemaError(ErgsimError):
 
 def compile_proto(folder: Path = PROTO_DIR, name: str = PROTO_FILE) -> bytes:
     """The serialized FileDescriptorSet of ``folder/name``, compiled by grpcio-tools' protoc."""
+    # deferred: protoc (grpcio-tools) loads only when the .proto must be compiled
     from grpc_tools import protoc
 
     with tempfile.TemporaryDirectory(prefix="ergsim-proto-") as scratch:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 from foxglove.messages import (
     Color,
@@ -27,6 +28,16 @@ from foxglove.messages import (
 )
 
 from ergsim.errors import ParameterError
+
+
+@dataclass
+class Primitives:
+    """The Foxglove primitives that draw one obstacle in /scene (an obstacle kind's ``draw``)."""
+
+    cubes: list[CubePrimitive] = field(default_factory=list)
+    spheres: list[SpherePrimitive] = field(default_factory=list)
+    cylinders: list[CylinderPrimitive] = field(default_factory=list)
+
 
 #: Segments shorter than this (m) have no cylinder (coincident Panda joint origins).
 MIN_LENGTH = 1e-9

@@ -48,6 +48,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 
 from ergsim import files
 from ergsim.errors import ErgsimError
+from ergsim.log import messages as own
 from ergsim.log.schemas import CHANNELS_RECORD
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -515,8 +516,6 @@ def read_log(path: Path | str) -> RunLogContents:
         by_topic[topic] = []
         encodings[topic] = "protobuf"
         if schema_names[topic].startswith("ergsim."):
-            from ergsim.log import messages as own
-
             descriptors[topic] = own.message_class(schema_names[topic]).DESCRIPTOR
     messages: dict[str, list[dict]] = {}
     for topic, timed in by_topic.items():

@@ -23,17 +23,17 @@ quaternion (x, y, z, w); a cylinder stands along its local z axis, centred on it
 (diameter, diameter, height); a sphere's size is its diameter along each axis; colours (r, g, b,
 a) in 0…1. Foxglove's messages have no null: the builders refuse what is not finite.
 
-Each obstacle draws itself as its kind says (:mod:`ergsim.obstacles`) and its distance line runs
-between the points its constraint reports (:meth:`ergsim.erg.constraints.ObstacleConstraint.closest_points`).
-The module imports numpy and foxglove-sdk (and the log's time stamps and primitives); the
-obstacle kinds and Pinocchio are imported on first use, so that ``import ergsim.log`` stays light.
+Each obstacle draws itself (its ``draw(influence)``: the drawing its kind's constraint class
+defines, :mod:`ergsim.obstacles`, dispatched on the class, so this module imports no obstacle
+kind and nothing of the ERG) and its distance line runs between the points its constraint
+reports (its ``closest_points``).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from foxglove.messages import (
@@ -55,6 +55,7 @@ from foxglove.messages import (
 from ergsim.errors import ParameterError
 from ergsim.log import primitives
 from ergsim.log.meshes import STL_MEDIA_TYPE, LinkShape, stl
+from ergsim.log.primitives import Primitives
 from ergsim.log.schemas import sec_nsec, time_stamp
 
 #: Radius of a segment whose capsule has none (the paper's segment model), m: drawn thin, so the
@@ -138,21 +139,33 @@ def _pose_matrix(pose: Any, name: str) -> np.ndarray:
 
 
 def _xyzquat(pose: np.ndarray) -> tuple[list[float], tuple[float, float, float, float]]:
+    # deferred: rotations loads Pinocchio; import ergsim.log stays light
     from ergsim.rotations import quaternion_from_matrix
 
     return pose[:3, 3].tolist(), quaternion_from_matrix(pose[:3, :3])
 
 
-def _kind(obstacle: Any):
-    """The obstacle's kind (:mod:`ergsim.obstacles`), or ParameterError."""
-    from ergsim.obstacles import KINDS, kind_of
+class DrawnObstacle(Protocol):
+    """What /scene needs of an obstacle: its name, kind name and ζ (m), its drawing, and the
+    robot point and obstacle point of its clearance (the constraints of :mod:`ergsim.obstacles`)."""
 
-    try:
-        return kind_of(obstacle)
-    except TypeError:
+    name: str
+    kind: str
+    zeta: float
+
+    def draw(self, influence: bool) -> Primitives: ...
+
+    def closest_points(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]: ...
+
+
+def _drawn(obstacle: Any) -> DrawnObstacle:
+    """``obstacle`` if it can be drawn (an obstacle constraint of a kind), else ParameterError."""
+    if not all(callable(getattr(obstacle, name, None)) for name in ("draw", "closest_points")):
         raise ParameterError(
-            "obstacles", f"cannot draw {obstacle!r}: expected an obstacle constraint of a kind in {', '.join(KINDS)}"
-        ) from None
+            "obstacles", f"cannot draw {obstacle!r}: expected an obstacle constraint of a kind of ergsim.obstacles"
+        )
+    drawn: DrawnObstacle = obstacle
+    return drawn
 
 
 def closest_pair(points: np.ndarray, obstacle: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -173,17 +186,16 @@ def closest_pair(points: np.ndarray, obstacle: Any) -> tuple[np.ndarray, np.ndar
     array = _points(points)
     if array.shape[0] < 2:
         raise ParameterError("points", f"expected the robot's points p_1…p_(n+1), got {array.shape[0]}")
-    _kind(obstacle)
-    robot_point, obstacle_point, _ = obstacle.closest_points(array)
+    robot_point, obstacle_point, _ = _drawn(obstacle).closest_points(array)
     return np.array(robot_point), np.array(obstacle_point)
 
 
 # -- /scene ---------------------------------------------------------------------------------------
 
 
-def _obstacle_entity(obstacle: Any, kind, ns: int, frame_id: str, influence: bool) -> SceneEntity:
-    drawn = kind.draw(obstacle, influence)
-    metadata = [("kind", kind.name)]
+def _obstacle_entity(obstacle: DrawnObstacle, ns: int, frame_id: str, influence: bool) -> SceneEntity:
+    drawn = obstacle.draw(influence)
+    metadata = [("kind", obstacle.kind)]
     if influence:
         metadata.append(("zeta", f"{float(obstacle.zeta):.4f} m"))
     return _entity(
@@ -273,14 +285,11 @@ def scene_update(
     """
     _, ns = time_stamp(t)
     array = _points(points)
-    kinds = [_kind(obstacle) for obstacle in obstacles]
-    names = [str(obstacle.name) for obstacle in obstacles]
+    drawn = [_drawn(obstacle) for obstacle in obstacles]
+    names = [str(obstacle.name) for obstacle in drawn]
     if len(set(names)) != len(names) or DISTANCES_ID in names:
         raise ParameterError("obstacles", f"entity ids must be unique and not {DISTANCES_ID!r}, got names {names}")
-    entities = [
-        _obstacle_entity(obstacle, kind, ns, frame_id, influence)
-        for obstacle, kind in zip(obstacles, kinds, strict=True)
-    ]
+    entities = [_obstacle_entity(obstacle, ns, frame_id, influence) for obstacle in drawn]
     if show_distances:
         pairs = [(name, *obstacle.closest_points(array)) for name, obstacle in zip(names, obstacles, strict=True)]
         entities.append(_distances_entity(pairs, ns, frame_id))
@@ -313,6 +322,7 @@ def body_update(
     Raises:
         ParameterError: bad t, points, frames or poses.
     """
+    # deferred: rotations loads Pinocchio; import ergsim.log stays light
     from ergsim.rotations import quaternion_z_to
 
     _, ns = time_stamp(t)
@@ -374,6 +384,7 @@ def robot_update(
         payload: (frame id, centre of mass in that frame (m), radius (m, 0 for a point mass),
             description), or None.
     """
+    # deferred: rotations loads Pinocchio; import ergsim.log stays light
     from ergsim.rotations import quaternion_z_to
 
     _, ns = time_stamp(t)

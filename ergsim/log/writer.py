@@ -30,6 +30,7 @@ from typing import Any
 
 import foxglove
 import numpy as np
+from foxglove import channel as module
 from foxglove.channels import FrameTransformsChannel, LogChannel, SceneUpdateChannel
 from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 from foxglove.messages import FrameTransforms, Log, LogLevel, SceneUpdate, Timestamp
@@ -691,6 +692,5 @@ def _forget(channel: foxglove.Channel) -> None:
     Channel object of the process, for its module-level ``log``): a process that writes many
     logs (a sweep's worker) would otherwise keep them all."""
     channel.close()
-    from foxglove import channel as module
 
     getattr(module, "_channels_by_id", {}).pop(channel.id(), None)

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ergsim.erg.constraints import ObstacleConstraint
+from ergsim.erg.native import compiled_obstacle, native_module, sync_obstacle
 from ergsim.robot.model import RobotModel
 from ergsim.sim.loop import ControlTick
 from ergsim.sim.mesh_clearance import MeshClearance
@@ -117,7 +118,6 @@ class CompiledClearances:
     def __init__(
         self, obstacles: Sequence[ObstacleConstraint], n_points: int, moving: Sequence[bool] | None = None
     ) -> None:
-        from ergsim.erg.native import compiled_obstacle, native_module, sync_obstacle
 
         self.native = native_module()
         self._sync = sync_obstacle

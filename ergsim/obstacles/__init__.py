@@ -2,8 +2,10 @@
 
 Every module of this package that defines ``KIND`` (an :class:`~ergsim.obstacles.kind.ObstacleKind`)
 is a kind: walls, spheres, cylinders, boxes. Adding a kind is adding a module; the scenario
-schema, the run's metrics, the mesh-clearance world, /scene and the campaign ask the registry.
-People's body parts are spheres (the head) and cylinders (the arms).
+schema, the run's metrics and the campaign ask the registry (:data:`KINDS`), the environment's
+people get it passed down (:mod:`ergsim.build`), and the mesh-clearance world and /scene ask
+each obstacle (its constraint class's ``mesh`` and ``draw``). People's body parts are spheres
+(the head) and cylinders (the arms).
 """
 
 from __future__ import annotations

@@ -25,7 +25,9 @@ from ergsim import checks
 from ergsim.erg.constraints import ObstacleConstraint
 from ergsim.log import primitives
 from ergsim.obstacles.kind import MeshShape, ObstacleKind, Placement, Primitives
+from ergsim.pose import check_rotation
 from ergsim.robot.model import Configuration
+from ergsim.rotations import quaternion_from_matrix, rotation_from_rpy_deg
 from ergsim.scenario.base import Vector, key, spec
 from ergsim.scenario.obstacle import Obstacle, Vec3
 
@@ -151,8 +153,6 @@ class BoxConstraint(ObstacleConstraint):
         body=None,
     ) -> None:
         super().__init__(name, kappa, delta, zeta, eta, dsm, body)
-        from ergsim.pose import check_rotation
-
         self.center = checks.vector(f"{name}.center", center, 3)
         self.size = checks.positive_vector(f"{name}.size", size, 3)
         self.half = 0.5 * self.size
@@ -180,6 +180,14 @@ class BoxConstraint(ObstacleConstraint):
         on_segment = starts[i] + lam[i] * (ends[i] - starts[i])
         return on_segment - body.radii[i] * direction[i], surface[i], float(clearance[i])
 
+    # The adapters of the layers below, dispatched on the constraint class: the mesh-clearance
+    # world asks an obstacle for its shape, /scene for its drawing (this module's functions).
+    def mesh(self) -> MeshShape:
+        return mesh(self)
+
+    def draw(self, influence: bool) -> Primitives:
+        return draw(self, influence)
+
 
 @spec
 class BoxSpec(Obstacle):
@@ -193,16 +201,12 @@ class BoxSpec(Obstacle):
 
 
 def build(spec: BoxSpec, body=None) -> BoxConstraint:
-    from ergsim.rotations import rotation_from_rpy_deg
-
     rotation = rotation_from_rpy_deg(spec.rpy_deg)
     shape = {"kappa": spec.kappa, "delta": spec.delta, "zeta": spec.zeta, "eta": spec.eta, "dsm": spec.dsm}
     return BoxConstraint(spec.name, spec.center, spec.size, rotation, body=body, **shape)
 
 
 def mesh(box: BoxConstraint) -> MeshShape:
-    from ergsim.rotations import quaternion_from_matrix
-
     half = box.half.tolist()
 
     def create(pybullet, client: int) -> int:
@@ -215,8 +219,6 @@ def mesh(box: BoxConstraint) -> MeshShape:
 def draw(box: BoxConstraint, influence: bool) -> Primitives:
     """The box (and, with ``influence``, the box grown by ζ on every side: the influence zone,
     whose true shape has rounded edges and corners)."""
-    from ergsim.rotations import quaternion_from_matrix
-
     quaternion = quaternion_from_matrix(box.rotation)
     cubes = [primitives.cube(box.center, box.size, quaternion, primitives.rgba(COLOR))]
     if influence:

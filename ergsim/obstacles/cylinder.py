@@ -7,9 +7,11 @@ import numpy as np
 from ergsim import checks
 from ergsim.erg.constraints import SegmentObstacleConstraint
 from ergsim.erg.geometry import segment_segment
+from ergsim.human import PartGeometry
 from ergsim.log import primitives
 from ergsim.obstacles.kind import FAR_AWAY, MeshShape, ObstacleKind, Placement, Primitives
 from ergsim.obstacles.sphere import COLOR, INFLUENCE_ALPHA
+from ergsim.rotations import quaternion_z_to
 from ergsim.scenario.base import Positive, key, spec
 from ergsim.scenario.obstacle import Obstacle, Vec3
 
@@ -92,6 +94,18 @@ class CylinderConstraint(SegmentObstacleConstraint):
         size = float(np.linalg.norm(normal))
         return normal / size if size > 0.0 else np.array([0.0, 0.0, 1.0])
 
+    # The adapters of the layers below, dispatched on the constraint class: the mesh-clearance
+    # world asks an obstacle for its shape, /scene for its drawing (this module's functions).
+    def mesh(self) -> MeshShape:
+        return mesh(self)
+
+    def draw(self, influence: bool) -> Primitives:
+        return draw(self, influence)
+
+    def follow(self, geometry: PartGeometry) -> None:
+        """Move to a person's body part (the environment, each tick)."""
+        follow(self, geometry)
+
 
 @spec
 class CylinderSpec(Obstacle):
@@ -110,8 +124,6 @@ def build(spec: CylinderSpec, body=None) -> CylinderConstraint:
 def mesh(cylinder: CylinderConstraint) -> MeshShape:
     """The capsule around the axis segment (the shape constraint (8) describes); a sphere for a
     zero-length axis."""
-    from ergsim.rotations import quaternion_z_to
-
     axis = cylinder.end - cylinder.start
     length = float(np.linalg.norm(axis))
     radius = cylinder.radius
@@ -135,8 +147,6 @@ def mesh(cylinder: CylinderConstraint) -> MeshShape:
 def draw(cylinder: CylinderConstraint, influence: bool) -> Primitives:
     """The capsule: a cylinder along the axis and a sphere on each end (and the capsule of
     radius r + ζ, where repulsion starts)."""
-    from ergsim.rotations import quaternion_z_to
-
     layers = [(cylinder.radius, COLOR[3])] + ([(cylinder.radius + cylinder.zeta, INFLUENCE_ALPHA)] if influence else [])
     drawn = Primitives()
     quaternion = quaternion_z_to(cylinder.end - cylinder.start)
@@ -172,7 +182,7 @@ def body_part(name: str, radius: float, shape: dict, body=None) -> CylinderConst
     return CylinderConstraint(name, FAR_AWAY, FAR_AWAY + [0.0, 0.0, 0.1], radius, body=body, **shape)
 
 
-def follow(cylinder: CylinderConstraint, geometry) -> None:
+def follow(cylinder: CylinderConstraint, geometry: PartGeometry) -> None:
     cylinder.move(geometry.start, geometry.end, checked=True)
 
 

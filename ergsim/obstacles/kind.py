@@ -3,51 +3,31 @@
 A kind (a module of :mod:`ergsim.obstacles`) is an ERG constraint class (its clearance,
 repulsion and DSM margin, :class:`ergsim.erg.constraints.ObstacleConstraint`) together with
 how a run builds it from the scenario, how PyBullet's mesh-clearance world models it
-(:class:`MeshShape`), how /scene draws it (:class:`Primitives`) and how the random static
-campaign places one.
+(:class:`ergsim.sim.shapes.MeshShape`), how /scene draws it
+(:class:`ergsim.log.primitives.Primitives`) and how the random static campaign places one.
+
+The layers below the kinds (the log's /scene, the mesh-clearance world, the environment's
+people) do not import them: the first two ask an obstacle for its ``draw`` and ``mesh`` (the
+kind's functions, as methods of its constraint class: dispatch on the class), and the
+environment gets the registry (:data:`ergsim.obstacles.KINDS`) passed down by
+:mod:`ergsim.build` to build people's body parts by the name of their shape.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ergsim.erg.constraints import ObstacleConstraint
+from ergsim.log.primitives import Primitives
+from ergsim.sim.shapes import MeshShape
 
 #: Where a person's body part whose markers have never been seen is kept, m (out of every
 #: influence margin).
 FAR_AWAY = np.array([1.0e3, 1.0e3, 1.0e3])
-
-
-@dataclass(frozen=True)
-class MeshShape:
-    """An obstacle in PyBullet's mesh-clearance world (:class:`ergsim.sim.mesh_clearance.MeshClearance`).
-
-    Attributes:
-        key: what the shape is made of (sizes, to 1 µm): when it changes, the body is rebuilt
-            rather than moved.
-        create: ``create(pybullet, client)`` makes the collision shape and returns its id.
-        position: where the body's origin is, m; orientation: its rotation (x, y, z, w).
-        static: True if the shape never moves (walls): its pose is not refreshed.
-    """
-
-    key: tuple
-    create: Callable[[Any, int], int]
-    position: tuple[float, float, float]
-    orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
-    static: bool = False
-
-
-@dataclass
-class Primitives:
-    """The Foxglove primitives (:mod:`ergsim.log.primitives`) that draw an obstacle in /scene."""
-
-    cubes: list[dict] = field(default_factory=list)
-    spheres: list[dict] = field(default_factory=list)
-    cylinders: list[dict] = field(default_factory=list)
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ import numpy as np
 from ergsim import checks
 from ergsim.erg.constraints import SegmentObstacleConstraint
 from ergsim.erg.geometry import point_segment
+from ergsim.human import PartGeometry
 from ergsim.log import primitives
 from ergsim.obstacles.kind import FAR_AWAY, MeshShape, ObstacleKind, Placement, Primitives
 from ergsim.scenario.base import Positive, key, spec
@@ -63,6 +64,18 @@ class SphereConstraint(SegmentObstacleConstraint):
         lam, closest = point_segment(starts, ends, self.center)
         return lam, closest - self.center
 
+    # The adapters of the layers below, dispatched on the constraint class: the mesh-clearance
+    # world asks an obstacle for its shape, /scene for its drawing (this module's functions).
+    def mesh(self) -> MeshShape:
+        return mesh(self)
+
+    def draw(self, influence: bool) -> Primitives:
+        return draw(self, influence)
+
+    def follow(self, geometry: PartGeometry) -> None:
+        """Move to a person's body part (the environment, each tick)."""
+        follow(self, geometry)
+
 
 @spec
 class SphereSpec(Obstacle):
@@ -112,7 +125,7 @@ def body_part(name: str, radius: float, shape: dict, body=None) -> SphereConstra
     return SphereConstraint(name, FAR_AWAY, radius, body=body, **shape)
 
 
-def follow(sphere: SphereConstraint, geometry) -> None:
+def follow(sphere: SphereConstraint, geometry: PartGeometry) -> None:
     sphere.move(geometry.center, checked=True)
 
 

@@ -14,6 +14,7 @@ from ergsim.erg.constraints import ObstacleConstraint
 from ergsim.log import primitives
 from ergsim.obstacles.kind import MeshShape, ObstacleKind, Placement, Primitives
 from ergsim.robot.model import Configuration
+from ergsim.rotations import quaternion_z_to
 from ergsim.scenario.base import Check, KeyPath, Real, Rule, frozen_array, key, spec
 from ergsim.scenario.obstacle import Obstacle, Vec3
 
@@ -86,6 +87,14 @@ class WallConstraint(ObstacleConstraint):
         surface = points[i] + self.body_for(points).point_radii[i] * self.normal
         return surface, surface + clearances[i] * self.normal, float(clearances[i])
 
+    # The adapters of the layers below, dispatched on the constraint class: the mesh-clearance
+    # world asks an obstacle for its shape, /scene for its drawing (this module's functions).
+    def mesh(self) -> MeshShape:
+        return mesh(self)
+
+    def draw(self, influence: bool) -> Primitives:
+        return draw(self, influence)
+
 
 @spec
 class WallSpec(Obstacle):
@@ -147,8 +156,6 @@ def mesh(wall: WallConstraint) -> MeshShape:
 
 def _plate(wall: WallConstraint, offset: float, alpha: float) -> dict:
     """The plane c·p = offset as a thin square plate centred on offset · c."""
-    from ergsim.rotations import quaternion_z_to
-
     size = (DRAWN_SIZE, DRAWN_SIZE, DRAWN_THICKNESS)
     return primitives.cube(offset * wall.normal, size, quaternion_z_to(wall.normal), primitives.rgba(COLOR, alpha))
 

@@ -17,8 +17,12 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ergsim.build import panda_description
 from ergsim.errors import ErgsimError
 from ergsim.log import CLEARANCE_TOPIC, ERG_STATE_TOPIC, EVENTS_TOPIC, JOINT_STATE_TOPIC, LogError, RunLogContents
+from ergsim.robot import RobotModel
+from ergsim.scenario import ScenarioError
+from ergsim.scenario.schema import robot_body, window_events
 
 #: Rate at which 1 kHz joint states are plotted, Hz (the ERG's rate in the paper).
 PLOT_RATE = 100.0
@@ -112,7 +116,6 @@ class RunData:
     @property
     def scenario_events(self) -> tuple[tuple[float, str], ...]:
         """The events the scenario's ``expect: windows`` name (``at``, ``label``): (t s, label)."""
-        from ergsim.scenario.schema import window_events
 
         return window_events(self.scenario.get("expect") or {})
 
@@ -314,9 +317,6 @@ class RunData:
         Raises:
             LogError: the logged scenario's hand or payload is invalid (the message names the log).
         """
-        from ergsim.build import panda_description
-        from ergsim.scenario import ScenarioError
-        from ergsim.scenario.schema import robot_body
 
         try:
             hand, payload = robot_body(self.scenario.get("robot", {}), f"{self.contents.path} (scenario metadata)")
@@ -327,7 +327,6 @@ class RunData:
     @cached_property
     def robot(self):
         """The Pinocchio :class:`~ergsim.robot.RobotModel` of the logged robot (:attr:`description`)."""
-        from ergsim.robot import RobotModel
 
         return RobotModel(self.description)
 

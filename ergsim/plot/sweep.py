@@ -17,18 +17,19 @@ from typing import Any
 import numpy as np
 
 from ergsim.errors import ParameterError
+from ergsim.plot.files import save_figure
 from ergsim.plot.style import LABEL_SIZE, TITLE_SIZE, colour, new_figure, style_axes
+from ergsim.scenario import ScenarioError
+from ergsim.scenario.base import key_unit
+from ergsim.scenario.loader import parse_key_path
+from ergsim.scenario.schema import Document
+from ergsim.summary import column_unit
 
 FAILED = ("failed", "timed_out", "interrupted")
 
 
 def axis_unit(column: str) -> str:
     """The unit of a sweep axis (a scenario key path) or of a metric column; "" if none."""
-    from ergsim.scenario import ScenarioError
-    from ergsim.scenario.base import key_unit
-    from ergsim.scenario.loader import parse_key_path
-    from ergsim.scenario.schema import Document
-    from ergsim.summary import column_unit
 
     unit = column_unit(column)
     if unit:
@@ -91,7 +92,6 @@ def plot_sweep(
     Raises:
         ParameterError: an axis or metric the rows do not have, no metric, or no row to plot.
     """
-    from ergsim.plot.files import save_figure
 
     where = dict(where or {})
     columns = set().union(*(row.keys() for row in rows)) if rows else set()

@@ -26,6 +26,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
+
+from ergsim.robot.description import PandaDescription, _mesh_dir
+from ergsim.robot.limits import PandaLimits
+from ergsim.robot.model import RobotModel
 
 #: The radii (m) of the 7 segments p1→p2 … p7→p8, without the hand (``flange``, p8 the flange)
 #: and with it (``hand``, p8 the tool centre point): written by ``python -m ergsim.robot.capsules``.
@@ -65,11 +70,6 @@ def covered_links(hand: bool) -> dict[str, tuple[str, np.ndarray]]:
 def link_segment_distances(hand: bool, samples: int = SAMPLES, seed: int = SEED) -> dict[str, np.ndarray]:
     """For every covered link, the largest distance (m) of its mesh's vertices to each of the 7
     segments over ``samples`` seeded configurations: link name → (7,)."""
-    import pinocchio as pin
-
-    from ergsim.robot.description import PandaDescription, _mesh_dir
-    from ergsim.robot.limits import PandaLimits
-    from ergsim.robot.model import RobotModel
 
     robot = RobotModel(PandaDescription(hand=hand))
     model, data = robot.model, robot.model.createData()

@@ -27,6 +27,7 @@ JOINT_NAMES = tuple(f"panda_joint{i}" for i in range(1, 8))
 
 
 def _mesh_dir() -> str:
+    # deferred: PyBullet's data package, only where its meshes are asked for
     import pybullet_data
 
     path = Path(pybullet_data.getDataPath()) / "franka_panda" / "meshes" / "collision"

@@ -29,7 +29,6 @@ from typing import Protocol
 import numpy as np
 
 from ergsim.erg.governor import GovernorStep
-from ergsim.scenario.safety import METHODS
 
 
 class SafetyLayer(Protocol):
@@ -45,4 +44,4 @@ class SafetyLayer(Protocol):
     def update(self, q: np.ndarray, dq: np.ndarray, q_v: np.ndarray, q_r: np.ndarray) -> GovernorStep: ...
 
 
-__all__ = ["METHODS", "SafetyLayer"]
+__all__ = ["SafetyLayer"]

@@ -1,27 +1,8 @@
-"""The simulated world: the PyBullet plant, Franka's reflexes and the multi-rate loop.
+"""The simulated world: the PyBullet plant (:mod:`ergsim.sim.plant`), Franka's reflexes
+(:mod:`ergsim.sim.reflexes`), the multi-rate loop (:mod:`ergsim.sim.loop`), people and perception
+(:mod:`ergsim.sim.environment`), the mesh-clearance world and how the plant differs from the model.
 
-Its modules are imported on first use, so that what needs only the runtime vocabulary
-(:mod:`ergsim.sim.status`) loads neither PyBullet nor Pinocchio.
+The package itself imports nothing, so that what needs only the runtime vocabulary
+(:mod:`ergsim.sim.status`) or an obstacle's mesh record (:mod:`ergsim.sim.shapes`) loads neither
+PyBullet nor Pinocchio: import the modules themselves (``from ergsim.sim.plant import PyBulletPlant``).
 """
-
-from __future__ import annotations
-
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from ergsim.sim.plant import PyBulletPlant
-    from ergsim.sim.reflexes import Reflex, ReflexMonitor
-
-__all__ = ["PyBulletPlant", "Reflex", "ReflexMonitor"]
-
-
-def __getattr__(name: str):
-    if name == "PyBulletPlant":
-        from ergsim.sim.plant import PyBulletPlant
-
-        return PyBulletPlant
-    if name in ("Reflex", "ReflexMonitor"):
-        from ergsim.sim import reflexes
-
-        return getattr(reflexes, name)
-    raise AttributeError(f"module 'ergsim.sim' has no attribute {name!r}")

@@ -10,7 +10,9 @@ same way) is turned into q_r by IK at the perception rate, warm-started from the
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -18,7 +20,6 @@ from ergsim.erg.constraints import ObstacleConstraint
 from ergsim.human import HeadPart, LowerArmPart, MarkerTracker, PartGeometry, UpperArmPart, part_geometry
 from ergsim.human.body import COINCIDENT, part_markers
 from ergsim.ik import IKSolver
-from ergsim.obstacles import KINDS
 from ergsim.pose import PoseKeyframes, plate_pose
 from ergsim.robot.model import RobotModel
 from ergsim.scenario import HumanPartSpec, HumanSpec, PerceptionSpec, PoseReferenceSpec
@@ -48,17 +49,32 @@ def _part(spec: HumanPartSpec):
     return LowerArmPart(spec.name, spec.markers[0], spec.markers[1], spec.wrist_shift, spec.radius)
 
 
-def _constraint(part, spec: HumanPartSpec, body) -> ObstacleConstraint:
-    """The obstacle of a body part: of the kind its shape is (:mod:`ergsim.obstacles`), kept off
+class BodyPartKind(Protocol):
+    """What a person's body part needs of the obstacle kind of its shape (the kinds of
+    :mod:`ergsim.obstacles`, passed down by :mod:`ergsim.build`): ``body_part``
+    builds the constraint of a part (name, radius in m, its κ, δ, ζ, η and DSM switch, the
+    robot's body)."""
+
+    @property
+    def body_part(self) -> Callable[..., Any] | None: ...
+
+
+def _constraint(part, spec: HumanPartSpec, body, kinds: Mapping[str, BodyPartKind]) -> ObstacleConstraint:
+    """The obstacle of a body part: of the kind its shape is (``kinds[part.kind]``), kept off
     the robot's ``body``."""
     shape = {"kappa": spec.kappa, "delta": spec.delta, "zeta": spec.zeta, "eta": spec.eta, "dsm": spec.dsm}
-    return KINDS[part.kind].body_part(spec.name, spec.radius, shape, body)
+    build = kinds[part.kind].body_part
+    if build is None:
+        raise ValueError(f"obstacle kind {part.kind!r} has no body part")
+    constraint: ObstacleConstraint = build(spec.name, spec.radius, shape, body)
+    return constraint
 
 
-def _move(obstacle: ObstacleConstraint, geometry: PartGeometry) -> None:
+def _move(obstacle: Any, geometry: PartGeometry) -> None:
     """Move ``obstacle`` to ``geometry``, whose points :func:`part_geometry` has validated
-    (finite, shape (3,)): the constraint does not check them again, every tick."""
-    KINDS[geometry.kind].follow(obstacle, geometry)
+    (finite, shape (3,)): the constraint does not check them again, every tick (its
+    ``follow``, defined by its kind's constraint class)."""
+    obstacle.follow(geometry)
 
 
 #: Control ticks of people's true geometry computed at once (:meth:`Person.follow_truth`).
@@ -86,13 +102,21 @@ class Person:
     and so the same values.
     """
 
-    def __init__(self, spec: HumanSpec, perception: PerceptionSpec, rng: np.random.Generator, body=None) -> None:
+    def __init__(
+        self,
+        spec: HumanSpec,
+        perception: PerceptionSpec,
+        rng: np.random.Generator,
+        body=None,
+        *,
+        kinds: Mapping[str, BodyPartKind],
+    ) -> None:
         self.name = spec.name
         self.trace = spec.trace.load()
         self.parts = [_part(part) for part in spec.parts]
         pairs = list(zip(self.parts, spec.parts, strict=True))
-        self.true = [_constraint(part, part_spec, body) for part, part_spec in pairs]
-        self.perceived = [_constraint(part, part_spec, body) for part, part_spec in pairs]
+        self.true = [_constraint(part, part_spec, body, kinds) for part, part_spec in pairs]
+        self.perceived = [_constraint(part, part_spec, body, kinds) for part, part_spec in pairs]
         self.perception = Perception(self.trace, perception.latency, perception.noise_std, perception.dropout, rng)
         self.tracker = MarkerTracker(self.trace.markers, spec.trace.max_gap)
         self._last_truth = np.full((len(self.trace.markers), 3), np.nan)
@@ -256,9 +280,11 @@ class Environment:
         perception_every: int,
         seed: int,
         control_period: float | None = None,
+        *,
+        kinds: Mapping[str, BodyPartKind],
     ) -> None:
         rng = np.random.default_rng(seed)
-        self.people = [Person(spec, perception, rng, robot.body) for spec in humans]
+        self.people = [Person(spec, perception, rng, robot.body, kinds=kinds) for spec in humans]
         self.perception_every = perception_every
         self.control_period = control_period
         self.events: list[EnvironmentEvent] = []

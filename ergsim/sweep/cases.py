@@ -9,13 +9,18 @@ from is a generator: a sweep file (:func:`file_cases`) or the static campaign
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 from ergsim.errors import excerpt
+from ergsim.obstacles import KINDS
 from ergsim.scenario.base import suggest
 from ergsim.scenario.errors import KeyPath, Problem, ScenarioError, bounded, in_file_order
+from ergsim.scenario.loader import ScenarioBase
+from ergsim.scenario.motion import trace_files
+from ergsim.summary import TIMING_COLUMNS, metric_paths, window_metric_paths
 from ergsim.sweep.spec import SweepSpec
 
 
@@ -44,7 +49,6 @@ class Case:
     def key(self) -> tuple[int, str]:
         """What identifies a finished row of this case in a resumed sweep: its index and its
         parameters (a changed sweep file does not resume into other cases' rows)."""
-        import json
 
         return self.index, json.dumps(self.params, sort_keys=True, default=str)
 
@@ -62,8 +66,6 @@ def file_cases(spec: SweepSpec) -> tuple[list[Case], list[Problem]]:
             that has it named), at the line of the axis or ``set`` key that gave the value; and
             metric names in ``metrics:`` that no row has.
     """
-    from ergsim.scenario.loader import ScenarioBase
-    from ergsim.scenario.motion import trace_files
 
     base = ScenarioBase(spec.base)
     cases: list[Case] = []
@@ -115,8 +117,6 @@ def check_metrics(spec: SweepSpec, scenario: Any) -> None:
 def row_columns(scenario: Any) -> set[str]:
     """Every column a row of ``scenario`` can have: its summary metrics, the window metrics, the
     timing and identity columns."""
-    from ergsim.obstacles import KINDS
-    from ergsim.summary import TIMING_COLUMNS, metric_paths, window_metric_paths
 
     names = scenario.obstacle_names
     columns = set(metric_paths(names, scenario.perceived_names, tuple(KINDS)))

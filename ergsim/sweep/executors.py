@@ -16,6 +16,7 @@ kernel and PyBullet cannot be shipped as source), which every case checks.
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
 import tempfile
@@ -86,8 +87,8 @@ def _bundle(cases: Sequence[Case]) -> str:
 def start_local_ray(workers: int, runtime_env: dict[str, Any] | None = None) -> None:
     """A Ray instance on this machine for ``workers`` CPUs, on the loopback interface only,
     without dashboard or worker output forwarding."""
-    import logging
 
+    # optional dependency (ergsim[ray]): only the Ray executor imports it
     import ray
 
     ray.init(
@@ -110,8 +111,8 @@ def run_ray(
 ) -> None:
     """Run ``cases`` as Ray tasks (one CPU each), on a local instance of ``workers`` CPUs or
     on the cluster at ``address``."""
-    import logging
 
+    # optional dependency (ergsim[ray]): only the Ray executor imports it
     import ray
 
     bundle = _bundle(cases)

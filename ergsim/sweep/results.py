@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from ergsim import files, tables
+from ergsim.summary import column_unit
 from ergsim.sweep.cases import Case
 from ergsim.sweep.runner import CaseResult
 
@@ -151,7 +152,10 @@ def _kind(value: Any) -> str:
 
 
 def write_parquet(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    # deferred: pyarrow (heavy) loads only to write or read Parquet
     import pyarrow as pa
+
+    # deferred: pyarrow (heavy) loads only to read Parquet
     import pyarrow.parquet as pq
 
     columns = parquet_columns(rows)
@@ -168,6 +172,7 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
     if path.is_dir():
         path = path / PARQUET if (path / PARQUET).exists() else path / ROWS
     if path.suffix == ".parquet":
+        # deferred: pyarrow (heavy) loads only to read Parquet
         import pyarrow.parquet as pq
 
         files.check_file(path, "rows")
@@ -204,7 +209,6 @@ def default_columns(rows: Sequence[dict[str, Any]]) -> list[str]:
 def markdown_table(rows: Sequence[dict[str, Any]], parameters: Sequence[str], metrics: Sequence[str]) -> str:
     """One line per row: the case, its parameters, its status and ``metrics`` (with units in
     the header)."""
-    from ergsim.summary import column_unit
 
     def header(name: str) -> str:
         unit = column_unit(name)

@@ -9,6 +9,7 @@ is a row with status ``failed`` and its error.
 from __future__ import annotations
 
 import copy
+import hashlib
 import os
 import socket
 import tempfile
@@ -17,6 +18,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import ergsim
+from ergsim.log import jsonable
+from ergsim.run import run_scenario
+from ergsim.scenario import scenario_from_document
+from ergsim.simulation import simulate
+from ergsim.summary import flatten
 from ergsim.sweep.cases import Case
 
 #: Row columns a re-run on another machine or executor may change: when and where it ran.
@@ -47,7 +54,6 @@ class CaseResult:
 
 def shipped_name(file: str) -> str:
     """The name a trace file has in the bundle the Ray executor ships: unique per path."""
-    import hashlib
 
     digest = hashlib.sha1(file.encode("utf-8")).hexdigest()[:12]
     return f"{digest}_{Path(file).name}"
@@ -63,7 +69,6 @@ def run_case(case: Case, options: RunOptions, shipped_root: str | None = None) -
     (:func:`ergsim.summary.flatten`), ``case_wall_time_s`` (building and running it, s) and
     ``host``. ``shipped_root``: the folder holding the case's trace files under
     :func:`shipped_name` (a Ray worker's working directory); None: the case's own paths."""
-    import ergsim
 
     start = time.perf_counter()
     if options.version and options.version != ergsim.__version__:
@@ -78,8 +83,6 @@ def run_case(case: Case, options: RunOptions, shipped_root: str | None = None) -
 
 
 def _run(case: Case, options: RunOptions, shipped_root: str | None) -> CaseResult:
-    from ergsim.scenario import scenario_from_document
-    from ergsim.summary import flatten
 
     document = copy.deepcopy(case.document)
     for path, file in case.files:
@@ -88,13 +91,8 @@ def _run(case: Case, options: RunOptions, shipped_root: str | None) -> CaseResul
     scenario = scenario_from_document(document, f"{case.source} (case {case.index})")
     log = summary = None
     if options.logs == "none":
-        from ergsim.simulation import simulate
-
         data = simulate(scenario, mesh=True, time_limit_s=options.timeout_s).to_json()
     else:
-        from ergsim.log import jsonable
-        from ergsim.run import run_scenario
-
         with tempfile.TemporaryDirectory(prefix="ergsim-case-") as folder:
             result = run_scenario(scenario, Path(folder), time_limit_s=options.timeout_s)
             data = jsonable(result.summary)

@@ -8,8 +8,9 @@ import re
 
 import numpy as np
 
+from ergsim.build import layout_for_scenario
 from ergsim.log import read_log
-from ergsim.log.layout import DOCS_LAYOUT, DOCS_SCENARIO, layout_for, layout_for_scenario, text, topics_named
+from ergsim.log.layout import DOCS_LAYOUT, DOCS_SCENARIO, layout_for, text, topics_named
 from ergsim.run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.paths import ROOT
@@ -20,7 +21,7 @@ PLAIN = re.compile(r"^(?P<topic>/[^.]+)\.(?P<field>\w+)(?:\[(?P<index>\d+)\])?$"
 
 def test_the_shipped_layout_is_exp6_s_generated_one() -> None:
     shipped = (ROOT / DOCS_LAYOUT).read_text(encoding="utf-8")
-    assert shipped == text(layout_for_scenario(ROOT / DOCS_SCENARIO)), "run: python -m ergsim.log.layout"
+    assert shipped == text(layout_for_scenario(ROOT / DOCS_SCENARIO)), "run: python -m ergsim.cli.layout"
 
 
 def test_every_topic_and_series_of_the_layout_is_in_a_log(tmp_path) -> None:

@@ -10,8 +10,8 @@ import pytest
 from ergsim import checks
 from ergsim.robot import PandaDescription, RobotModel
 from ergsim.robot.perturbation import PlantDescription, link_inertials, perturbed_inertials
-from ergsim.sim import PyBulletPlant
 from ergsim.sim.friction import GAZ2019_PHI1, GAZ2019_PHI2, GAZ2019_PHI3, JointFriction
+from ergsim.sim.plant import PyBulletPlant
 from ergsim.sim.sensing import Sensing
 from ergsim.sim.status import COMMUNICATION_REFLEX, MAX_LOST_PACKETS
 from ergsim.sim.torque_interface import TorqueInterface, lowpass_gain

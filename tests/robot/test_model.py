@@ -5,7 +5,7 @@ import pybullet
 import pytest
 
 from ergsim.errors import ParameterError
-from ergsim.sim import PyBulletPlant
+from ergsim.sim.plant import PyBulletPlant
 from tests.conftest import Q0, random_configurations
 
 

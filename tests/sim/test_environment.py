@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from ergsim.human import keyframe_trace, write_csv_trace
+from ergsim.obstacles import KINDS
 from ergsim.scenario import load_scenario
 from ergsim.sim.environment import Environment
 from tests.conftest import Q0
@@ -41,7 +42,9 @@ humans:
 
 
 def environment_of(spec, robot, limits):
-    return Environment(spec.humans, spec.perception, spec.reference.pose, robot, limits.q_min, limits.q_max, Q0, 10, 0)
+    return Environment(
+        spec.humans, spec.perception, spec.reference.pose, robot, limits.q_min, limits.q_max, Q0, 10, 0, kinds=KINDS
+    )
 
 
 def test_true_and_perceived_parts(tmp_path, robot, limits):
@@ -121,7 +124,17 @@ def test_truth_in_blocks_is_the_truth_tick_by_tick(tmp_path, robot, limits):
     boundaries) take exactly the values of the one-tick-at-a-time reference, every tick."""
     spec = scenario(tmp_path)
     blocks = Environment(
-        spec.humans, spec.perception, None, robot, limits.q_min, limits.q_max, Q0, 10, 0, control_period=0.001
+        spec.humans,
+        spec.perception,
+        None,
+        robot,
+        limits.q_min,
+        limits.q_max,
+        Q0,
+        10,
+        0,
+        control_period=0.001,
+        kinds=KINDS,
     )
     reference = environment_of(spec, robot, limits)
     for k in range(2300):  # past the trace's end (2 s) and over two block boundaries

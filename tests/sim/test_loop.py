@@ -6,8 +6,8 @@ import pytest
 from ergsim.control import PDGravity
 from ergsim.erg import Governor
 from ergsim.errors import ParameterError
-from ergsim.sim import PyBulletPlant
 from ergsim.sim.loop import ClosedLoop
+from ergsim.sim.plant import PyBulletPlant
 from ergsim.sim.reference import StepReference
 from tests.conftest import EXP1_STEPS, KD, KP, Q0, QA, exp1_constraints
 

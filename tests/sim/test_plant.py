@@ -7,7 +7,7 @@ import pytest
 from ergsim.control import PDGravity
 from ergsim.errors import ParameterError
 from ergsim.robot import PandaDescription, Payload, RobotModel
-from ergsim.sim import PyBulletPlant
+from ergsim.sim.plant import PyBulletPlant
 from tests.conftest import KD, KP, Q0, random_configurations
 
 DESCRIPTIONS = {
