@@ -30,7 +30,7 @@ import ergsim.sim.plant as plant_module
 from ergsim.build import build_world, plant_for
 from ergsim.erg.native import NativeGovernor, native_module
 from ergsim.log.schemas import COMPUTE_BREAKDOWN
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import Scenario
 from ergsim.simulation import run_episode
 from ergsim.summary import TickStats

@@ -14,8 +14,8 @@ from ergsim.campaign import write_case_files
 from ergsim.cli import sweep_runs
 from ergsim.cli.common import DEFAULT_OUTPUT, bad_input, fail, interrupted, leave, report
 from ergsim.cli.exit_codes import FAILED, OK
+from ergsim.logged_run import run_scenario
 from ergsim.outputs import OutputError, prepare_output
-from ergsim.run import run_scenario
 from ergsim.scenario import ScenarioError, load_scenario
 from ergsim.sweep.engine import SweepRun
 from ergsim.sweep.runner import RunOptions

@@ -11,7 +11,7 @@ from ergsim.cli.common import DEFAULT_OUTPUT, check_outputs, fail, interrupted, 
 from ergsim.cli.exit_codes import FAILED, OK, ExitCode
 from ergsim.expectations import shown_bound, shown_value
 from ergsim.jobs import Interrupted, run_jobs
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import load_scenario
 
 

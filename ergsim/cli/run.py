@@ -11,8 +11,8 @@ from ergsim.cli.common import DEFAULT_OUTPUT, Progress, check_outputs, fail, int
 from ergsim.cli.exit_codes import FAILED, OK
 from ergsim.errors import ErgsimError, ParameterError
 from ergsim.log.live import DEFAULT_PORT, LiveView
+from ergsim.logged_run import run_scenario
 from ergsim.outputs import OutputError
-from ergsim.run import run_scenario
 
 
 @click.command("run")

@@ -20,7 +20,7 @@ from typing import Any
 
 import ergsim
 from ergsim.log import jsonable
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import scenario_from_document
 from ergsim.simulation import simulate
 from ergsim.summary import flatten

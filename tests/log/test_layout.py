@@ -11,7 +11,7 @@ import numpy as np
 from ergsim.build import layout_for_scenario
 from ergsim.log import read_log
 from ergsim.log.layout import DOCS_LAYOUT, DOCS_SCENARIO, layout_for, text, topics_named
-from ergsim.run import run_scenario
+from ergsim.logged_run import run_scenario
 from ergsim.scenario import load_scenario
 from tests.paths import ROOT
 
