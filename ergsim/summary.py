@@ -25,6 +25,11 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
+from ergsim.sim.status import REFLEX_KINDS, REFLEX_UNITS
+from ergsim.tables import markdown_table
+
 #: "Near a person": the robot's body within this of some body part, m (the ``near_*`` metrics).
 NEAR_PERSON = 0.5
 
@@ -95,7 +100,6 @@ class TickStats(_Part):
     @classmethod
     def of(cls, values: Sequence[float]) -> TickStats | None:
         """The statistics of ``values`` (ms); None for none."""
-        import numpy as np
 
         array = np.asarray(values, dtype=float)
         if array.size == 0:
@@ -395,7 +399,6 @@ def _expand(path: str, item: dataclasses.Field, names: dict[str, Sequence[str]])
 def _names(
     obstacle_names: Sequence[str], perceived_names: Sequence[str], obstacle_kinds: Sequence[str]
 ) -> dict[str, Sequence[str]]:
-    from ergsim.sim.status import REFLEX_KINDS
 
     return {
         "obstacles": tuple(obstacle_names),
@@ -443,7 +446,6 @@ def is_lower_bound(check: str) -> bool:
 def metric_help(obstacle_kinds: Sequence[str] = ()) -> list[tuple[str, str, str, str]]:
     """(path, unit, bound side, description) of every metric ``expect:`` can name, with
     ``<obstacle>``, ``<body part>`` and ``<kind or obstacle>`` standing for names."""
-    from ergsim.sim.status import REFLEX_KINDS
 
     placeholders = {"obstacles": "<obstacle>", "perceived": "<body part>", "violations": "<limit, kind or obstacle>"}
     names = f" (limits: {', '.join(REFLEX_KINDS)}; kinds, the worst obstacle of the kind: {', '.join(obstacle_kinds)})"
@@ -465,10 +467,11 @@ def metric_help(obstacle_kinds: Sequence[str] = ()) -> list[tuple[str, str, str,
 def metrics_markdown(obstacle_kinds: Sequence[str]) -> str:
     """The metric list of the README (and of ``ergsim metrics --markdown``): one table row per
     metric ``expect:`` can name."""
-    lines = ["| check | unit | a bare number is | what |", "| --- | --- | --- | --- |"]
-    for path, unit, side, description in metric_help(obstacle_kinds):
-        lines.append(f"| `{path}` | {unit or '–'} | {side} | {description} |")
-    return "\n".join(lines)
+    rows = metric_help(obstacle_kinds)
+    return markdown_table(
+        ("check", "unit", "a bare number is", "what"),
+        ((f"`{path}`", unit or "–", side, description) for path, unit, side, description in rows),
+    )
 
 
 # -- a summary as one row (sweeps) ---------------------------------------------------------------
@@ -483,9 +486,15 @@ TIMING_COLUMNS = (
 _NOT_IN_ROWS = ("scenario", "log", "expectations", "reflexes", "episodes")
 
 
+#: Summary entries that are lists of names: one comma-separated column each in a row ("" for
+#: none), so every row of a sweep has the same columns whatever the lists' lengths.
+NAME_LISTS = ("end_short.holding", "end_short.repelled_by")
+
+
 def flatten(summary: dict[str, Any]) -> dict[str, Any]:
     """A summary.json as one flat row: nested mappings as dotted columns (``max_violation.wall``,
     ``final_error.qr_q``, ``windows.0.max_error.qr_q``, ``human.violation_time_s``), with
+    the lists of names of :data:`NAME_LISTS` as one comma-separated column each,
     ``reflexes`` as the comma-separated kinds of Franka's reflexes ("" for none),
     ``human.episodes`` as their count and ``expectations_failed`` the number of failed checks
     (None without checks); the scenario's name and the log's are left out."""
@@ -498,6 +507,8 @@ def flatten(summary: dict[str, Any]) -> dict[str, Any]:
                     walk(f"{prefix}{key}.", item)
                 elif key == "episodes":
                     row[f"{prefix}episodes"] = len(item)
+        elif prefix[:-1] in NAME_LISTS:
+            row[prefix[:-1]] = ",".join(value)
         elif isinstance(value, list):
             for i, item in enumerate(value):
                 walk(f"{prefix}{i}.", item)
@@ -515,7 +526,6 @@ def column_unit(column: str) -> str:
     """The unit of a row column (:func:`flatten`) from the declarations: ``"m"`` for
     ``min_clearance.wall``, ``"Nm"`` for ``max_violation.torque``, ``""`` if it has none or is
     not a summary column."""
-    from ergsim.sim.status import REFLEX_UNITS
 
     parts = column.split(".")
     cls: type | None = Summary

@@ -2,7 +2,7 @@ name: cbf_torque_tuning
 description: >
   The torque-level CBF's defaults (safety.cbf_torque): its barrier poles and speed-barrier rate
   over 12 random static scenes that the comparison's verdicts do not use.
-# How the defaults of safety.cbf_torque were chosen (docs/comparison.md, "Tuning the torque
+# How the defaults of safety.cbf_torque are checked (docs/alternatives.md, "Tuning the torque
 # CBF"): pairs of poles lambda1 <= lambda2 (1/s) of the second-order barriers,
 # hdd + alpha1 hd + alpha0 h >= 0 with alpha1 = lambda1 + lambda2 and alpha0 = lambda1 lambda2
 # (collisions and joint range), with the first-order speed barriers' rate gamma_v (1/s), on
@@ -13,7 +13,6 @@ description: >
 # labels the scene. The base is the campaign's robot and rates (configs/erg_paper.yaml through
 # static_table_shelf_capsules.yaml, whose own expect is dropped). 144 cases, about 40 min on
 # this 2-core machine with -j 2 while it is shared (the filter runs in Python at 1 kHz).
-# Then sweeps/cbf_torque_margins.yaml: the speed margin on the identified plant.
 base: ../scenarios/static_table_shelf_capsules.yaml
 set:
   safety.method: cbf_torque

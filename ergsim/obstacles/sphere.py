@@ -7,6 +7,7 @@ import numpy as np
 from ergsim import checks
 from ergsim.erg.constraints import SegmentObstacleConstraint
 from ergsim.erg.geometry import point_segment
+from ergsim.human import PartGeometry
 from ergsim.keys import Positive, key, spec
 from ergsim.log import primitives
 from ergsim.obstacles.kind import FAR_AWAY, MeshShape, Obstacle, ObstacleKind, Placement, Primitives, Vec3
@@ -62,6 +63,18 @@ class SphereConstraint(SegmentObstacleConstraint):
         lam, closest = point_segment(starts, ends, self.center)
         return lam, closest - self.center
 
+    # The adapters of the layers below, dispatched on the constraint class: the mesh-clearance
+    # world asks an obstacle for its shape, /scene for its drawing (this module's functions).
+    def mesh(self) -> MeshShape:
+        return mesh(self)
+
+    def draw(self, influence: bool) -> Primitives:
+        return draw(self, influence)
+
+    def follow(self, geometry: PartGeometry) -> None:
+        """Move to a person's body part (the environment, each tick)."""
+        follow(self, geometry)
+
 
 @spec
 class SphereSpec(Obstacle):
@@ -111,7 +124,7 @@ def body_part(name: str, radius: float, shape: dict, body=None) -> SphereConstra
     return SphereConstraint(name, FAR_AWAY, radius, body=body, **shape)
 
 
-def follow(sphere: SphereConstraint, geometry) -> None:
+def follow(sphere: SphereConstraint, geometry: PartGeometry) -> None:
     sphere.move(geometry.center, checked=True)
 
 

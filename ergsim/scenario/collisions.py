@@ -12,11 +12,13 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 
+from ergsim.obstacles import KINDS
+from ergsim.robot import PandaDescription, Payload, RobotModel
+from ergsim.robot.base import BASE_TOLERANCE, base_depth
+
 
 @functools.lru_cache(maxsize=8)
 def _robot(hand: bool, payload: tuple | None, radii: tuple[float, ...] | None):
-    from ergsim.robot import PandaDescription, Payload, RobotModel
-
     description = PandaDescription(hand=hand, payload=None if payload is None else Payload(*payload))
     return RobotModel(description, radii)
 
@@ -48,7 +50,6 @@ def _worst(obstacle, points: np.ndarray) -> tuple[str, float]:
 def _collisions(robot_spec, obstacles_spec, q: np.ndarray) -> Iterator[tuple[str, str, float, float]]:
     """(obstacle name, body part, clearance m, δ m) of each static obstacle that q puts the body
     inside or within δ of."""
-    from ergsim.obstacles import KINDS
 
     robot = _model(robot_spec)
     points = robot.create_data().body_points(q)
@@ -63,8 +64,6 @@ def _collisions(robot_spec, obstacles_spec, q: np.ndarray) -> Iterator[tuple[str
 def base_collisions(obstacles_spec) -> Iterator[tuple[str, int, str]]:
     """(obstacles group, index, message) of each static obstacle that cuts into the robot's fixed
     base (link 0) beyond :data:`ergsim.robot.base.BASE_TOLERANCE`: no controller could keep it off."""
-    from ergsim.obstacles import KINDS
-    from ergsim.robot.base import BASE_TOLERANCE, base_depth
 
     for kind in KINDS.values():
         for i, spec in enumerate(getattr(obstacles_spec, kind.group, ())):

@@ -20,6 +20,7 @@ import numpy as np
 from pydantic import PlainValidator
 
 from ergsim.errors import excerpt
+from ergsim.human import TraceError, keyframe_trace, read_c3d_trace, read_csv_trace
 from ergsim.keys import (
     Flag,
     Integer,
@@ -142,8 +143,6 @@ class TraceSpec(Spec):
 
 @functools.lru_cache(maxsize=32)
 def _cached_trace(kind: str, path: str | None, mtime: float, units: str, markers: tuple | None, keyframes):
-    from ergsim.human import keyframe_trace, read_c3d_trace, read_csv_trace
-
     mapping = dict(markers) if markers is not None else None
     if kind == "csv":
         return read_csv_trace(path, mapping, units=units)
@@ -153,8 +152,6 @@ def _cached_trace(kind: str, path: str | None, mtime: float, units: str, markers
 
 
 def _load_trace(spec: TraceSpec):
-    from ergsim.human import TraceError
-
     path = None if spec.path is None else str(spec.path)
     mtime = 0.0
     if path is not None:

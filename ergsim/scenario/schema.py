@@ -45,6 +45,7 @@ from ergsim.keys import (
 )
 from ergsim.obstacles import KINDS
 from ergsim.obstacles.kind import Vec3
+from ergsim.robot.capsules import panda_link_radii
 from ergsim.scenario.errors import Problem, Report
 from ergsim.scenario.expect import Expect, Expectation, window_events
 from ergsim.scenario.motion import HumanSpec, PerceptionSpec, PoseReferenceSpec
@@ -172,8 +173,6 @@ class RobotBody(Spec):
     def radii(self) -> np.ndarray | None:
         """The 7 capsule radii (m) this names, or None for the paper's segments."""
         if isinstance(self.link_radii, str):
-            from ergsim.robot.capsules import panda_link_radii
-
             return None if self.link_radii == "none" else panda_link_radii(self.hand)
         return self.link_radii
 

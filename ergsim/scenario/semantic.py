@@ -19,10 +19,13 @@ from typing import Annotated, Any
 
 import numpy as np
 
+from ergsim.erg.constraints.base import check_margins
 from ergsim.errors import ParameterError, excerpt
+from ergsim.human import TraceError
 from ergsim.keys import KeyPath, dump, fmt, suggest, validate
 from ergsim.obstacles import KINDS
 from ergsim.obstacles.kind import ObstacleName
+from ergsim.scenario.collisions import base_collisions, starting_collisions, step_collisions
 from ergsim.scenario.errors import OVERRIDE_FILE, Locations, Report, format_key, in_file_order
 from ergsim.scenario.expect import Reader
 from ergsim.scenario.motion import PART_SPECS, PARTS, HumanName, trace_files
@@ -195,7 +198,6 @@ class _Pass:
     def margins(self, path: KeyPath, section: type, raw: object, unit: str = "m") -> None:
         """ζ > δ (:func:`ergsim.erg.constraints.base.check_margins`) of the entry ``raw`` at
         ``path``, from its ``delta`` and ``zeta`` if both are valid (the rest of it may not be)."""
-        from ergsim.erg.constraints.base import check_margins
 
         if not isinstance(raw, dict):
             return
@@ -246,7 +248,6 @@ class _Pass:
 
     def trace(self, path: KeyPath, spec: Any, duration: float | None, markers: dict[KeyPath, str]) -> None:
         """Read the trace (once: it is cached for the run), check that it lasts the run and has the markers."""
-        from ergsim.human import TraceError
 
         try:
             trace = spec.load()
@@ -304,7 +305,6 @@ class _Pass:
         robot, obstacles, reference = self.s.get("robot"), self.s.get("obstacles"), self.s.get("reference")
         if robot is None or obstacles is None or not obstacles.all or self.failed("robot", "obstacles"):
             return
-        from ergsim.scenario.collisions import base_collisions, starting_collisions, step_collisions
 
         for group, i, message in base_collisions(obstacles):
             self.error(("obstacles", group, i), message)

@@ -41,6 +41,8 @@ from ergsim.keys import (
 )
 from ergsim.keys import spec as section
 from ergsim.scenario.errors import Location, Problem, Report, ScenarioError
+from ergsim.scenario.loader import parse_key_path, read_yaml
+from ergsim.scenario.schema import folder_name_error
 
 LOG_POLICIES = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "log_uniform", "choice")
@@ -283,7 +285,6 @@ def read_sweep(path: str | Path) -> SweepSpec:
     Raises:
         ScenarioError: every problem found, with file, line and key path.
     """
-    from ergsim.scenario.loader import read_yaml
 
     source = Path(path)
     data, locations = read_yaml(source)
@@ -310,8 +311,6 @@ class _Reader:
         self.source = source
 
     def read(self, sweep: SweepFile) -> SweepSpec | None:
-        from ergsim.scenario.schema import folder_name_error
-
         name = self.source.stem if sweep.name is None else sweep.name
         reason = folder_name_error(name)
         if reason is not None and sweep.name is not None:
@@ -384,7 +383,6 @@ class _Reader:
 
     def axes(self, where: KeyPath, values: dict[str, tuple[Any, ...]]) -> tuple[Axis, ...]:
         """The axes of a mapping of key paths to values, each key path parsed (as --set parses it)."""
-        from ergsim.scenario.loader import parse_key_path
 
         axes = []
         for key_text, items in values.items():

@@ -19,11 +19,9 @@ def test_shipped_sweeps_validate(path) -> None:
     assert spec.metrics and spec.description
 
 
-def test_the_shipped_sweeps_are_the_readmes() -> None:
-    assert [p.stem for p in SWEEPS] == [
-        "human_speed",
-        "payload_error",
-        "payload_error_delta",
-        "payload_error_ideal",
-        "wall_zeta",
-    ]
+def test_every_shipped_sweep_is_documented() -> None:
+    """Each sweeps/*.yaml is described by name in docs/ (what it sweeps and what it found)."""
+    docs = "\n".join(page.read_text(encoding="utf-8") for page in (ROOT / "docs").glob("*.md"))
+    assert SWEEPS
+    missing = [p.name for p in SWEEPS if f"sweeps/{p.name}" not in docs]
+    assert not missing, f"not described in docs/: {missing}"

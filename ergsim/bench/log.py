@@ -24,6 +24,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from mcap.writer import CompressionType, Writer
+
+from ergsim.build import build_world, plant_for
+from ergsim.log import RunLog
+from ergsim.log.scene import scene_update, transforms
+from ergsim.observers import Measure, SceneSampler
+from ergsim.simulation import run_episode
 
 #: The shape of Exp. 6's messages.
 JOINTS = 7
@@ -54,7 +61,6 @@ class _OldJson:
     stamp, JSON-encoded (compact, no NaN), added to the Python mcap writer (zstd chunks)."""
 
     def __init__(self) -> None:
-        from mcap.writer import CompressionType, Writer
 
         self.encode = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode
         self.writer = Writer(io.BytesIO(), chunk_size=256 * 1024, compression=CompressionType.ZSTD)
@@ -80,8 +86,6 @@ class _OldJson:
 def encoding_costs(repeats: int = 20_000) -> Costs:
     """Median wall time (µs) of writing one joint state, ERG state and clearance message, and one
     /tf of 10 frames, in both formats."""
-    from ergsim.log import RunLog
-    from ergsim.log.scene import transforms
 
     rng = np.random.default_rng(0)
     q, dq, tau = rng.normal(size=JOINTS), rng.normal(size=JOINTS), rng.normal(size=JOINTS)
@@ -209,11 +213,6 @@ class _TimedLog:
 def run_costs(scenario, duration: float, repeats: int = 2000) -> RunCosts:
     """Run ``scenario`` for ``duration`` s with its log (written to a temporary folder), timing
     every write of the log; and time building the scene sampler's /tf and /scene messages at q0."""
-    from ergsim.build import build_world, plant_for
-    from ergsim.log import RunLog
-    from ergsim.log.scene import scene_update, transforms
-    from ergsim.observers import Measure, SceneSampler
-    from ergsim.simulation import run_episode
 
     world = build_world(scenario)
     episode = world.start()
