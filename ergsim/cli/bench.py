@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from ergsim.cli.common import fail, load
+from ergsim.cli.common import Choice, fail, load
 
 if TYPE_CHECKING:
     from ergsim.bench.report import Report
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario key (repeatable).")
 @click.option(
     "--kernel",
-    type=click.Choice(["auto", "native", "python", "both"]),
+    type=Choice(["auto", "native", "python", "both"]),
     default="auto",
     show_default=True,
     help="The ERG kernel: the scenario's erg.kernel (auto), native, python, or both side by side with their ratio.",

@@ -12,7 +12,7 @@ from ergsim import campaign as campaigns
 from ergsim import limits_campaign as limits
 from ergsim.campaign import write_case_files
 from ergsim.cli import sweep_runs
-from ergsim.cli.common import DEFAULT_OUTPUT, bad_input, fail, interrupted, leave, report
+from ergsim.cli.common import DEFAULT_OUTPUT, Choice, bad_input, fail, interrupted, leave, report
 from ergsim.cli.exit_codes import FAILED, OK
 from ergsim.logged_run import run_scenario
 from ergsim.outputs import OutputError, prepare_output
@@ -26,7 +26,7 @@ from ergsim.sweep.runner import RunOptions
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the first scene.")
 @click.option(
     "--kind",
-    type=click.Choice(["static", "limits"]),
+    type=Choice(["static", "limits"]),
     default="static",
     show_default=True,
     help="static: random obstacles across the path; limits: no obstacle, references at and beyond the joint "
@@ -34,14 +34,14 @@ from ergsim.sweep.runner import RunOptions
 )
 @click.option(
     "--terminal",
-    type=click.Choice(["both", "default", "paper"]),
+    type=Choice(["both", "default", "paper"]),
     default="both",
     show_default=True,
     help="Terminal sets: default = [energy, clearance, joint_range, speed], paper = [energy], both = compare them.",
 )
 @click.option(
     "--plant",
-    type=click.Choice(["ideal", "identified", "both"]),
+    type=Choice(["ideal", "identified", "both"]),
     default="ideal",
     show_default=True,
     help="--kind limits: the plant (ideal: the model; identified: plant.preset panda_identified).",
@@ -63,13 +63,13 @@ from ergsim.sweep.runner import RunOptions
 )
 @click.option(
     "--model",
-    type=click.Choice(["both", "capsules", "segments"]),
+    type=Choice(["both", "capsules", "segments"]),
     default="both",
     show_default=True,
     help="The ERG's body: capsules = robot.link_radii: panda (ergsim's), segments = none (the paper's), both.",
 )
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True, help="Runs at once.")
-@click.option("--executor", type=click.Choice(["local", "ray"]), default="local", show_default=True)
+@click.option("--executor", type=Choice(["local", "ray"]), default="local", show_default=True)
 @click.option("--address", help="Ray: join this cluster (auto, ray://host:port) instead of starting one here.")
 @click.option(
     "-o",

@@ -13,9 +13,22 @@ import click
 
 from ergsim.cli.exit_codes import BAD_INPUT, INTERRUPTED, ExitCode
 from ergsim.expectations import describe
+from ergsim.keys import suggest
 from ergsim.outputs import OutputError, check_output
 from ergsim.scenario import Scenario, ScenarioError, load_scenario
 from ergsim.scenario.errors import Problem, report_lines
+
+
+class Choice(click.Choice):
+    """click's closed choice, with a did-you-mean (as the scenario keys have) when the value
+    is close to one of the choices."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        try:
+            return super().convert(value, param, ctx)
+        except click.BadParameter:
+            self.fail(f"{value!r}{suggest(str(value), [str(c) for c in self.choices])}", param, ctx)
+
 
 #: Where runs write unless -o says otherwise.
 DEFAULT_OUTPUT = Path("outputs")

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import click
 
-from ergsim.cli.common import fail
+from ergsim.cli.common import Choice, fail
 from ergsim.errors import ErgsimError
+from ergsim.keys import suggest
 from ergsim.plot import FIGURES, plot_logs
 from ergsim.plot.sweep import plot_sweep
 from ergsim.scenario import ScenarioError, parse_override
@@ -19,7 +20,7 @@ from ergsim.sweep.results import read_manifest, read_rows
 @click.option(
     "-o", "--output", type=click.Path(path_type=Path, file_okay=False), help="Folder (default: figures/ by the log)."
 )
-@click.option("--format", "fmt", type=click.Choice(["png", "svg", "pdf"]), default="png", show_default=True)
+@click.option("--format", "fmt", type=Choice(["png", "svg", "pdf"]), default="png", show_default=True)
 @click.option("--figure", "names", multiple=True, help="Only these figures (repeatable); default all.")
 @click.option("--dpi", type=click.IntRange(20, 600), help="Resolution of png files (default 120).")
 @click.option("--x", "x_axis", help="Sweep: the axis on the horizontal (default: its first).")
@@ -71,7 +72,7 @@ def command(
         fail(f"{', '.join(folders)}: a folder; give run logs (.mcap) or one sweep's folder")
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
-        fail(f"unknown figure {', '.join(unknown)}; expected one of {', '.join(FIGURES)}")
+        fail(f"unknown figure {unknown[0]!r}{suggest(unknown[0], list(FIGURES))}")
     try:
         drawn = plot_logs(list(logs), output, fmt, list(names) or None, dpi, events)
     except ErgsimError as error:  # an empty, corrupt or missing log

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from ergsim.cli import sweep_runs
-from ergsim.cli.common import DEFAULT_OUTPUT, bad_input, fail, leave, print_problems
+from ergsim.cli.common import DEFAULT_OUTPUT, Choice, bad_input, fail, leave, print_problems
 from ergsim.cli.exit_codes import FAILED, OK
 from ergsim.scenario import ScenarioError
 from ergsim.sweep.cases import file_cases
@@ -22,7 +22,7 @@ from ergsim.sweep.spec import read_sweep
     "-o", "--output", type=click.Path(path_type=Path, file_okay=False), default=DEFAULT_OUTPUT, show_default=True,
     help="Output root; the sweep writes into OUTPUT/<sweep name>/.",
 )  # fmt: skip
-@click.option("--executor", type=click.Choice(["local", "ray"]), default="local", show_default=True)
+@click.option("--executor", type=Choice(["local", "ray"]), default="local", show_default=True)
 @click.option(
     "-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True,
     help="Cases at once: processes (local), or the CPUs of the Ray instance started here.",

@@ -251,6 +251,15 @@ class MarkerTrace:
         times = float(self.times[0]) + np.arange(count) / rate
         return MarkerTrace(self.markers, times, self.sample(times), self.source, "linear")
 
+    def started_at(self, start: float) -> MarkerTrace:
+        """The trace with its time ``start`` (s, ≥ 0, of its own clock) at 0: every time less
+        ``start``, so a run begins ``start`` into the recording (what came before is kept at
+        negative times, for the interpolation and the markers' first sightings). 0: this trace."""
+        start = checks.nonnegative("start", start)
+        if start == 0.0:
+            return self
+        return MarkerTrace(self.markers, self.times - start, self.positions, self.source, self.interpolation)
+
     def played_at(self, speed: float) -> MarkerTrace:
         """The trace played ``speed`` times as fast (> 0): every time divided by ``speed``, so
         every marker moves ``speed`` times faster along the same path. ``speed`` 1: this trace."""

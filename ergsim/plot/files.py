@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ergsim.errors import ParameterError
+from ergsim.keys import suggest
 from ergsim.log import read_log
 from ergsim.plot.data import NothingToPlot
 from ergsim.plot.figures import FIGURES, prepare
@@ -40,9 +41,7 @@ def _check_figures(figures: Sequence[str] | None) -> list[str]:
         figures = [figures]
     unknown = [name for name in figures if name not in FIGURES]
     if unknown:
-        raise ParameterError(
-            "figures", f"unknown figure {', '.join(map(repr, unknown))}; expected some of {', '.join(FIGURES)}"
-        )
+        raise ParameterError("figures", f"unknown figure {unknown[0]!r}{suggest(unknown[0], list(FIGURES))}")
     return list(dict.fromkeys(figures))
 
 

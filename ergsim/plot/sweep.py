@@ -9,6 +9,7 @@ median over them and a band spans their least and largest value; the title says 
 from __future__ import annotations
 
 import json
+import math
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -51,7 +52,7 @@ def _value(value: Any) -> Any:
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _matches(row: Mapping[str, Any], where: Mapping[str, Any]) -> bool:
@@ -119,13 +120,25 @@ def plot_sweep(
     written = []
     for metric in metrics:
         figure = (_heatmap if heatmap else _lines)(chosen, x, by, metric, bool(others))
-        subtitle = "; ".join(part for part in (fixed, note) if part)
+        subtitle = "; ".join(part for part in (fixed, note, left_out(chosen, metric)) if part)
         heading = f"{title}: {metric}" if title else metric
         figure.suptitle("\n".join(p for p in (heading, subtitle) if p), fontsize=TITLE_SIZE)
         kind = "heatmap" if heatmap else "vs"
         name = _filename(f"{metric}_{kind}_{x}" + (f"_by_{by}" if by else ""))
         written.append(save_figure(figure, output, name, fmt, dpi))
     return written
+
+
+def left_out(rows: Sequence[dict[str, Any]], metric: str) -> str:
+    """What a figure of ``metric`` leaves out of ``rows``: the cases that did not finish (failed,
+    timed out, interrupted) and those whose value is null (a time to reach that was never
+    reached, a metric the case does not have); "" if none."""
+    failed = sum(row.get("status") in FAILED for row in rows)
+    empty = sum(row.get("status") not in FAILED and not _is_number(row.get(metric)) for row in rows)
+    if not failed and not empty:
+        return ""
+    parts = [f"{failed} did not finish" if failed else "", f"{empty} without a value" if empty else ""]
+    return f"left out: {failed + empty} of {len(rows)} cases ({', '.join(p for p in parts if p)})"
 
 
 def _series(rows: Sequence[dict[str, Any]], x: str, metric: str) -> tuple[list[Any], dict[Any, list[float]]]:

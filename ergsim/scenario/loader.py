@@ -110,6 +110,8 @@ class ScenarioBase:
         if problems.hard or tree is None:
             raise ScenarioError(problems.hard + problems.soft)
         self.document, self.locations = tree
+        #: The key paths that --set (``overrides``) gave a value.
+        self.overridden: set[KeyPath] = set()
         report = Report(self.locations)
         report.problems.extend(problems.soft)  # duplicate keys: keep looking for more
         for override in overrides:
@@ -119,6 +121,7 @@ class ScenarioBase:
                 report.problems.extend(exc.problems)
                 continue
             _apply_override(report, self.document, self.locations, key_path, value)
+            self.overridden.add(tuple(key_path))
         self.problems = tuple(report.problems)
 
     def variant(self, assignments: Sequence[Assignment] = ()) -> Scenario:
@@ -126,9 +129,43 @@ class ScenarioBase:
         document, locations = copy.deepcopy(self.document), dict(self.locations)
         report = Report(locations)
         report.problems.extend(self.problems)
+        overridden = set(self.overridden)
         for key_path, value, location in assignments:
             _apply_override(report, document, locations, tuple(key_path), copy.deepcopy(value), location)
+            overridden.add(tuple(key_path))
+        if ("duration",) in overridden:
+            _drop_steps_after_the_end(document, locations, report)
         return build_scenario(document, locations, self.path, self.source_text, report)
+
+
+def _drop_steps_after_the_end(document: dict, locations: Locations, report: Report) -> None:
+    """A duration set from outside the file (``--set duration=3``, a sweep's value) shorter
+    than the file's reference: the joint steps at or after the new end are dropped, with a
+    warning, so a quick shorter run of a shipped scenario needs one key. Nothing is dropped if
+    no step would remain (the run would have no reference: the error stays)."""
+    duration, reference = document.get("duration"), document.get("reference")
+    steps = reference.get("joint_steps") if isinstance(reference, dict) else None
+    if isinstance(duration, bool) or not isinstance(duration, int | float) or not isinstance(steps, list):
+        return
+    times = [step.get("t") if isinstance(step, dict) else None for step in steps]
+    late = [i for i, t in enumerate(times) if isinstance(t, int | float) and not isinstance(t, bool) and t >= duration]
+    if not late or len(late) == len(steps):
+        return
+    first = late[0]
+    report.warning(
+        ("reference", "joint_steps", first),
+        f"dropped {plural(len(late), 'step')} at or after the end of the run (duration {duration:g} s, set by "
+        f"{locations.get(('duration',), (OVERRIDE_FILE, None))[0]}): " + ", ".join(f"t = {times[i]:g} s" for i in late),
+    )
+    kept = [i for i in range(len(steps)) if i not in late]
+    prefix = ("reference", "joint_steps")
+    moved = {}
+    for path in [p for p in locations if p[:2] == prefix and len(p) > 2]:
+        location = locations.pop(path)
+        if path[2] in kept:  # the kept steps keep their file:line under their new index
+            moved[(*prefix, kept.index(path[2]), *path[3:])] = location
+    locations.update(moved)
+    reference["joint_steps"] = [steps[i] for i in kept]
 
 
 def read_yaml(path: str | Path) -> tuple[Any, Locations]:

@@ -108,6 +108,9 @@ class TraceSpec(Spec):
     frame: FrameSpec = key("the capture frame -> robot base", {})
     max_gap: NonNegative = key("s, how long an occluded marker is held before it is lost", 0.1)
     speed: Positive = key("playback speed: 2 plays the trace twice as fast (its times halved), 0.5 half as fast", 1.0)
+    start: NonNegative = key(
+        "s, the trace's own time at the run's start: 5 skips its first 5 s (before speed: 5 s of the file)", 0.0
+    )
 
     @property
     def given(self) -> list[str]:
@@ -166,7 +169,7 @@ def _load_trace(spec: TraceSpec):
             (k.t, tuple((name, tuple(float(v) for v in p)) for name, p in k.markers.items())) for k in spec.keyframes
         )
     trace = _cached_trace(spec.kind, path, mtime, spec.units, markers, keyframes)
-    return trace.transformed(spec.rotation, spec.translation).played_at(spec.speed)
+    return trace.transformed(spec.rotation, spec.translation).started_at(spec.start).played_at(spec.speed)
 
 
 # --------------------------------------------------------------------------------------------

@@ -9,6 +9,7 @@ builds the library's objects is :mod:`ergsim.scenario.semantic`; ``expect`` is
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any
@@ -58,6 +59,25 @@ N_JOINTS = 7
 Joints = Vector(N_JOINTS)
 PositiveJoints = Vector(N_JOINTS, gt=0)
 
+#: Beyond it a revolute joint's angle can only be a slip into degrees (the Panda's widest range
+#: is ±2.9 rad), rad.
+RADIANS_BOUND = 2.0 * math.pi
+
+
+def _in_radians(values: np.ndarray) -> np.ndarray:
+    beyond = np.flatnonzero(np.abs(np.asarray(values)) > RADIANS_BOUND)
+    if beyond.size:
+        joint, value = int(beyond[0]), float(values[beyond[0]])
+        fail(
+            f"joint {joint + 1} is {fmt(value)}: beyond ±2π rad a revolute joint's angle can only be in degrees; "
+            f"angles are in radians (as radians: [{', '.join(f'{math.radians(v):.4g}' for v in values)}])"
+        )
+    return values
+
+
+#: Joint angles, rad (all seven of the Panda's joints are revolute).
+JointAngles = Annotated[Joints, pydantic.AfterValidator(_in_radians)]
+
 
 @spec
 class Rates(Spec):
@@ -106,8 +126,8 @@ class LimitsSpec(Spec):
     """Limits of constraints (2)-(5)."""
 
     tau_max: PositiveJoints = key("Nm, joint torques")
-    q_min: Joints = key("rad, lower joint limits")
-    q_max: Joints = key("rad, upper joint limits")
+    q_min: JointAngles = key("rad, lower joint limits")
+    q_max: JointAngles = key("rad, upper joint limits")
     dq_max: PositiveJoints = key("rad/s, joint speeds")
     ee_linear_speed_max: Positive = key("m/s, end-effector linear speed")
     ee_angular_speed_max: Positive = key("rad/s, end-effector angular speed")
@@ -181,7 +201,7 @@ class RobotBody(Spec):
 class RobotSpec(RobotBody):
     """The Panda and its PD+g controller, eq. (9)."""
 
-    q0: Joints = key("rad, initial configuration")
+    q0: JointAngles = key("rad, initial configuration")
     dq0: Joints = key("rad/s, initial joint speeds", (0.0,) * N_JOINTS)
     kp: PositiveJoints = key("Nm/rad, PD gains")
     kd: PositiveJoints = key("Nm s/rad, PD gains")
@@ -364,7 +384,7 @@ class JointStep(Spec):
     """From time ``t`` (s) on, the reference is ``q`` (rad)."""
 
     t: NonNegative = key("s")
-    q: Joints = key("rad")
+    q: JointAngles = key("rad")
 
 
 @spec

@@ -255,7 +255,9 @@ class _Pass:
             self.error((*path, spec.kind), str(error))
             return
         if duration is not None and trace.end_time < duration - 1e-9:
-            end, played = fmt(trace.end_time), f" played at speed {fmt(spec.speed)}" if spec.speed != 1.0 else ""
+            end = fmt(trace.end_time)
+            played = f" started {fmt(spec.start)} s in" if spec.start else ""
+            played += f" played at speed {fmt(spec.speed)}" if spec.speed != 1.0 else ""
             message = f"the trace{played} ends at {end} s, before the end of the run (duration {fmt(duration)} s)"
             self.error((*path, spec.kind), message)
             return
