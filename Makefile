@@ -9,11 +9,14 @@ STAMP := $(VENV)/.installed
 setup: $(STAMP)
 
 # The compiled ERG kernel (src/erg_kernel) is built by the install: a change to it re-installs.
+# The build requirements (pyproject.toml's build-system) go into .venv and the kernel is built
+# without isolation into build/, so a later wheel (tests/test_wheel.py) reuses that build.
 $(STAMP): pyproject.toml CMakeLists.txt $(wildcard src/erg_kernel/*)
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "ergsim needs Python >= 3.11, found " + sys.version.split()[0])'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,ray]'
+	$(BIN)/python -m pip install --quiet $$($(BIN)/python -c 'import tomllib; print(" ".join(tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]))')
+	$(BIN)/python -m pip install --quiet --no-build-isolation -e '.[dev,ray]'
 	touch $(STAMP)
 
 # A paper experiment (Exp. 3, the wall with its DSM): log, summary and figures under outputs/.

@@ -68,8 +68,6 @@ VIOLATION_TOLERANCE = 0.0005
 DURATION = 4.0  # s per case
 STEP_TIME = 0.1  # s: q_r jumps from the start to the target
 DELTA = 0.01  # m
-#: The configuration files shipped with ergsim (``configs/``: the paper's ERG, the tightenings).
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 #: The first line of a scenario file a campaign writes for ``--case`` (only such files are replaced).
 CASE_HEADER = "# ergsim campaign case"
 
@@ -119,7 +117,7 @@ class Case:
         return {
             "name": name or f"campaign_{self.seed}",
             "description": f"Campaign case {self.seed} (ergsim campaign --case {self.seed})",
-            "include": str(CONFIGS / "erg_paper.yaml"),
+            "include": str(files.CONFIGS / "erg_paper.yaml"),
             "duration": DURATION,
             "seed": self.seed,
             "rates": {"control": 1000.0, "erg": self.erg_rate},

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import stat
+from pathlib import Path
 
 from ergsim.errors import ErgsimError
 
@@ -28,6 +29,25 @@ LIMITS: dict[str, int] = {
     "rows": 1 * GIB,  # a sweep's rows (rows.jsonl, rows.parquet) and its sweep.json
 }
 """The largest file of each kind ergsim reads, in bytes."""
+
+#: The configuration files shipped in the package (the repo's ``configs/`` is this folder): the
+#: Panda, the paper's ERG, ergsim's default, the tightenings. A scenario names one by its stem
+#: (``include: paper``); a scenario file without ``include:`` gets :data:`DEFAULT_CONFIG`.
+CONFIGS = Path(__file__).resolve().parent / "configs"
+DEFAULT_CONFIG = "default"
+
+
+def config_names() -> list[str]:
+    """The names ``include:`` accepts for the shipped configurations (their files' stems)."""
+    return sorted(path.stem for path in CONFIGS.glob("*.yaml"))
+
+
+def named_config(name: str) -> Path | None:
+    """The shipped configuration ``name`` names (a bare stem such as ``paper``), else None (a path)."""
+    if "/" in name or os.sep in name or name.endswith((".yaml", ".yml")):
+        return None
+    path = CONFIGS / f"{name}.yaml"
+    return path if path.is_file() else None
 
 
 class FileRefused(ErgsimError):

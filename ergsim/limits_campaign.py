@@ -41,7 +41,8 @@ from pathlib import Path
 import numpy as np
 
 import ergsim
-from ergsim.campaign import CONFIGS, TERMINAL_SETS, paired_sentence, paired_time_cost
+from ergsim import files
+from ergsim.campaign import TERMINAL_SETS, paired_sentence, paired_time_cost
 from ergsim.robot.limits import PandaLimits
 from ergsim.scenario import scenario_from_document
 from ergsim.sweep.cases import Case as SweepCase
@@ -105,7 +106,9 @@ class Case:
             "name": name or f"limits_{self.seed}",
             "description": f"Limits campaign case {self.seed} ({self.shape}): ergsim campaign --kind limits "
             f"--case {self.seed}",
-            "include": [str(CONFIGS / "erg_paper.yaml"), *includes] if includes else str(CONFIGS / "erg_paper.yaml"),
+            "include": [str(files.CONFIGS / "erg_paper.yaml"), *includes]
+            if includes
+            else str(files.CONFIGS / "erg_paper.yaml"),
             "duration": DURATION,
             "seed": self.seed,
             "rates": {"control": 1000.0, "erg": self.erg_rate},

@@ -15,7 +15,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ergsim.campaign import CONFIGS
+from ergsim import files
 from ergsim.scenario import scenario_from_document
 from ergsim.sweep.cases import Case
 from ergsim.sweep.engine import SweepRun, run_sweep
@@ -52,7 +52,7 @@ def bench_cases(count: int, duration: float) -> list[Case]:
     """``count`` cases of the bench scenario, ``duration`` s each, differing in ζ (m)."""
     cases = []
     for index in range(count):
-        document = {**_SCENARIO, "include": str(CONFIGS / "erg_paper.yaml"), "duration": duration}
+        document = {**_SCENARIO, "include": str(files.CONFIGS / "erg_paper.yaml"), "duration": duration}
         if duration <= _SCENARIO["reference"]["joint_steps"][0]["t"]:
             document["reference"] = {"joint_steps": []}
         document["obstacles"] = {"walls": [{**_SCENARIO["obstacles"]["walls"][0], "zeta": 0.2 + 0.01 * index}]}

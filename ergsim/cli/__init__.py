@@ -18,7 +18,9 @@ from ergsim.jobs import terminate_as_interrupt
 
 #: Every command, by name: its module of :mod:`ergsim.cli` (``ergsim.cli.<name>``, whose
 #: ``command`` it is). A command's module, and what it imports, loads when it runs (or for --help).
-COMMANDS = ("bench", "campaign", "compare", "export", "metrics", "plot", "replay", "run", "sweep", "validate")
+COMMANDS = (
+    "new", "run", "validate", "plot", "replay", "bench", "campaign", "compare", "export", "metrics", "sweep",
+)  # fmt: skip
 
 
 class _Commands(click.Group):

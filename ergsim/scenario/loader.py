@@ -20,7 +20,7 @@ import yaml
 
 from ergsim import files
 from ergsim.errors import excerpt, shorten
-from ergsim.keys import plural, show
+from ergsim.keys import plural, show, suggest
 from ergsim.scenario.errors import (
     OVERRIDE_FILE,
     KeyPath,
@@ -331,14 +331,16 @@ def _read_tree(
     chain = (*chain, (path.resolve(), display))
     merged: dict[str, Any] = {}
     merged_locations: Locations = {(): (display, None)}
-    if "include" in data:
-        for name, key in _include_names(problems, locations, data.pop("include")):
-            line = locations.get(key, (display, None))[1]
-            included = _read_include(problems, display, path, line, key, name, chain)
-            if included is not None:
-                _merge(merged, merged_locations, *included)
-        for old in [p for p in locations if p[:1] == ("include",)]:
-            del locations[old]
+    # A scenario without include: runs on ergsim's default configuration (include: [] for none).
+    implicit = [(files.DEFAULT_CONFIG, ("include",))] if len(chain) == 1 else []
+    names = _include_names(problems, locations, data.pop("include")) if "include" in data else implicit
+    for name, key in names:
+        line = locations.get(key, (display, None))[1]
+        included = _read_include(problems, display, path, line, key, name, chain)
+        if included is not None:
+            _merge(merged, merged_locations, *included)
+    for old in [p for p in locations if p[:1] == ("include",)]:
+        del locations[old]
     _merge(merged, merged_locations, data, locations)
     return merged, merged_locations
 
@@ -370,10 +372,19 @@ def _read_include(
     name: str,
     chain: tuple[tuple[Path, str], ...],
 ) -> tuple[dict, Locations] | None:
-    """Read an included file (its path relative to the including file) with its own includes."""
+    """Read an included file (its path relative to the including file, or the name of a shipped
+    configuration: ``paper``, ``default``, ...) with its own includes."""
     target = parent.parent / name
     display = name if os.path.isabs(name) else os.path.normpath(os.path.join(os.path.dirname(parent_display), name))
     where = (parent_display, line, format_key(key))
+    shipped = files.named_config(name) if not target.exists() else None
+    if shipped is not None:
+        target, display = shipped, f"ergsim/configs/{shipped.name}"
+    elif not target.exists() and "/" not in name and not name.endswith((".yaml", ".yml")):
+        names = files.config_names()
+        message = f"no file {excerpt(name)} here and no shipped configuration of that name{suggest(name, names)}"
+        problems.hard.append(Problem(*where, message))
+        return None
     try:
         text = files.read_text(target, "scenario")
     except files.FileRefused as exc:

@@ -554,11 +554,12 @@ class Scenario(Document):
         return (*(o.name for o in self.obstacles.all), *self.perceived_names)
 
     def resolved_yaml(self) -> str:
-        """``resolved`` as YAML (safe dumper, keys in declaration order, vectors on one line).
-
-        Loading it again gives an equal scenario.
+        """``resolved`` as YAML (safe dumper, keys in declaration order, vectors on one line),
+        headed by ``include: []``: it is whole, so loading it again gives an equal scenario
+        (without that line the default configuration would be merged underneath).
         """
-        return yaml.dump(self.resolved, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
+        text = yaml.dump(self.resolved, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
+        return "include: []    # the resolved scenario: every key is here\n" + text
 
 
 class _Dumper(yaml.SafeDumper):

@@ -181,7 +181,7 @@ def test_resolved_yaml_round_trip(tmp_path: Path) -> None:
     original = load_scenario(example(tmp_path), ["reference.joint_steps[0].q[3]=-3.1"])
     assert len(original.warnings) == 2  # qA outside the joint range, qB in the wall
     text = original.resolved_yaml()
-    assert "include" not in text
+    assert text.startswith("include: []") and text.count("include") == 1  # whole: nothing merged underneath
     again = load_scenario(write(tmp_path, "resolved.yaml", text))
     assert again.resolved == original.resolved
     assert again.resolved_yaml() == text
