@@ -28,6 +28,7 @@ lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/lint-imports --no-cache
+	$(BIN)/mypy
 
 # Lint, the whole suite (on both cores: pytest-xdist, the tests sharing a module's fixture or a
 # Ray instance kept on one worker), the paper's experiments replayed against their claims, 20

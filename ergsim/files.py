@@ -69,7 +69,7 @@ class FileRefused(ErgsimError):
         self.reason = reason
         super().__init__(f"{self.path}: {reason}")
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[FileRefused], tuple[str, str]]:
         return (type(self), (self.path, self.reason))
 
 

@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 
 
+@overload
+def minimum_jerk(s: float) -> float: ...
+@overload
+def minimum_jerk(s: np.ndarray) -> np.ndarray: ...
 def minimum_jerk(s: float | np.ndarray) -> float | np.ndarray:
     """s ↦ 10s³ − 15s⁴ + 6s⁵ on [0, 1] (scalars or arrays): 0 at 0, 1 at 1, with zero first and
     second derivatives at both ends — the minimum-jerk profile of a point-to-point human reach

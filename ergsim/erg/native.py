@@ -125,11 +125,18 @@ def _body_arrays(obstacle: ObstacleConstraint, n_points: int) -> tuple[list[int]
     return [int(i) for i in body.starts], [int(i) for i in body.ends], np.array(body.radii), np.array(body.point_radii)
 
 
+def _by_kind(constraint: Constraint) -> Any:
+    """``constraint`` for reading the attributes of its ``kind`` (an obstacle kind's class lives in
+    ergsim.obstacles, above this layer: the dispatch is on the kind's name, not on its type)."""
+    return constraint
+
+
 def compiled_geometry(obstacle: ObstacleConstraint) -> Any:
     """The kernel's struct for an obstacle's current geometry (``Wall``, ``Sphere``, ``Cylinder``,
     ``Box``: the Python attributes by name)."""
     native = native_module()
     kind = obstacle.kind
+    obstacle = _by_kind(obstacle)
     if kind == "wall":
         return native.Wall(normal=obstacle.normal, offset=obstacle.offset)
     if kind == "sphere":
@@ -161,6 +168,7 @@ def compiled_obstacle(obstacle: ObstacleConstraint, n_points: int) -> Any:
 def sync_obstacle(obstacle: ObstacleConstraint, compiled: Any) -> None:
     """Copy an obstacle's current geometry (people's parts move every tick) to its twin."""
     kind = obstacle.kind
+    obstacle = _by_kind(obstacle)
     if kind == "wall":
         compiled.set_wall(obstacle.normal, obstacle.offset)
     elif kind == "sphere":
@@ -200,7 +208,7 @@ def compiled_parameters(constraint: Constraint, obstacles: dict[int, int]) -> An
     """The kernel's struct of a constraint's parameters (by the Python attributes' names);
     ``obstacles`` maps each obstacle constraint (its id) to its index in the kernel."""
     native = native_module()
-    c = constraint
+    c = _by_kind(constraint)
     if isinstance(c, ObstacleConstraint):
         return native.ObstacleTerm(obstacle=obstacles[id(c)])
     kind = c.kind

@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from ergsim import checks
+from ergsim.errors import ParameterError
 from ergsim.robot.model import RobotModel
 
 #: Predicted joint speeds beyond this (rad/s) count as a diverged prediction.
@@ -78,7 +79,7 @@ class Predictor:
         self.kd = checks.positive_vector("kd", kd, robot.nq)
         self.dt = checks.positive("prediction.dt", dt)
         if isinstance(steps, bool) or int(steps) != steps or steps < 1:
-            raise checks.ParameterError("prediction.steps", f"must be a whole number >= 1, got {steps!r}")
+            raise ParameterError("prediction.steps", f"must be a whole number >= 1, got {steps!r}")
         self.steps = int(steps)
         self.horizon = self.dt * self.steps
         self._model = robot.model

@@ -18,6 +18,7 @@ motion-capture consumer sees.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 import os
@@ -27,7 +28,7 @@ import tempfile
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -72,7 +73,7 @@ class TraceError(ErgsimError):
         where = self.file if marker is None else f"{self.file}: marker {excerpt(marker)}"
         super().__init__(f"{where}: {reason}")
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type[TraceError], tuple[str, str | None, str]]:
         return (type(self), (self.file, self.marker, self.reason))
 
 
@@ -102,6 +103,9 @@ class MarkerTrace:
     positions: np.ndarray
     source: str
     interpolation: str
+    #: The first and last sample times, s (set once, with the arrays).
+    _first: float = dataclasses.field(init=False, repr=False, compare=False)
+    _last: float = dataclasses.field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         source = str(self.source)
@@ -498,7 +502,7 @@ def read_csv_trace(
     return MarkerTrace(tuple(name for name, _ in cells), times, positions, source, "linear")
 
 
-def _numbered_rows(reader) -> Iterator[tuple[int, list[str]]]:
+def _numbered_rows(reader: Any) -> Iterator[tuple[int, list[str]]]:
     """(1-based line of the row's start, row) for each non-blank row of a csv.reader."""
     line = 1
     for row in reader:
@@ -547,7 +551,7 @@ def _sampled_for_writing(path: str | os.PathLike[str], trace: MarkerTrace, rate:
 # --------------------------------------------------------------------------------------------
 
 
-def _ezc3d(file: str):
+def _ezc3d(file: str) -> Any:
     """The ezc3d module (imported on first use: only C3D files need it)."""
     try:
         import ezc3d
@@ -556,7 +560,7 @@ def _ezc3d(file: str):
     return ezc3d
 
 
-def _c3d_labels(source: str, point: Mapping, count: int) -> list[str]:
+def _c3d_labels(source: str, point: Mapping[str, Any], count: int) -> list[str]:
     """POINT:LABELS followed by LABELS2, LABELS3... (files of more than 255 markers)."""
     first = [str(label).strip() for label in point.get("LABELS", {}).get("value", [])]
     labels = list(first)

@@ -13,7 +13,9 @@ corner. Scenario validation and the campaigns' scene generators use it.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +58,7 @@ def base_body() -> Body:
     return Body(index, index, np.zeros(index.shape[0]))
 
 
-def base_depth(build) -> float:
+def base_depth(build: Callable[[Body], Any]) -> float:
     """How deep an obstacle cuts into the base, m (≤ 0: it does not): ``build(body)`` makes the
     obstacle's constraint kept off ``body`` (an obstacle kind's ``build`` with its spec)."""
     obstacle = build(base_body())

@@ -72,7 +72,7 @@ class Body:
         """The segments p_i → p_{i+1} of a chain of ``n_points`` points, with ``radii`` (m; zero,
         the paper's segment model, by default)."""
         index = np.arange(n_points - 1)
-        return cls(index, index + 1, np.zeros(n_points - 1) if radii is None else radii)
+        return cls(index, index + 1, np.zeros(n_points - 1) if radii is None else np.asarray(radii, dtype=float))
 
     @property
     def n_points(self) -> int:
@@ -107,7 +107,12 @@ class Body:
     __hash__ = None  # type: ignore[assignment]
 
 
-def panda_body(n_points: int, link_radii: Sequence[float] | None, payload_center=None, payload_radius=0.0) -> Body:
+def panda_body(
+    n_points: int,
+    link_radii: Sequence[float] | None,
+    payload_center: np.ndarray | None = None,
+    payload_radius: float = 0.0,
+) -> Body:
     """The Panda's body: its chain's segments with ``link_radii`` (m, one per segment; None: the
     paper's segment model) and, when there are radii and the payload has a size, the payload as a
     sphere of ``payload_radius`` (m) at ``payload_center`` (m, in the last joint's frame)."""

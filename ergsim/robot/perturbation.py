@@ -39,16 +39,16 @@ def link_inertials(urdf: str) -> list[LinkInertial]:
         inertial = link.find("inertial")
         if inertial is None:
             continue
-        mass = float(inertial.find("mass").get("value"))
+        mass = float(_attribute(_child(inertial, "mass"), "value"))
         if mass <= 0.0:
             continue
         origin = inertial.find("origin")
         com = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()]) if origin is not None else np.zeros(3)
-        i = {name: float(value) for name, value in inertial.find("inertia").attrib.items()}
+        i = {name: float(value) for name, value in _child(inertial, "inertia").attrib.items()}
         tensor = np.array(
             [[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]]
         )
-        found.append(LinkInertial(link.get("name"), mass, com, tensor))
+        found.append(LinkInertial(_attribute(link, "name"), mass, com, tensor))
     return found
 
 
@@ -113,14 +113,30 @@ class PlantDescription(PandaDescription):
         root = ET.fromstring(text)
         by_name = {inertial.link: inertial for inertial in self.inertials}
         for link in root.iter("link"):
-            inertial = by_name.get(link.get("name"))
+            inertial = by_name.get(_attribute(link, "name"))
             if inertial is None:
                 continue
-            element = link.find("inertial")
-            element.find("origin").set("xyz", " ".join(repr(float(v)) for v in inertial.com))
-            element.find("mass").set("value", repr(float(inertial.mass)))
+            element = _child(link, "inertial")
+            _child(element, "origin").set("xyz", " ".join(repr(float(v)) for v in inertial.com))
+            _child(element, "mass").set("value", repr(float(inertial.mass)))
             i = inertial.inertia
             entries = {"ixx": i[0, 0], "ixy": i[0, 1], "ixz": i[0, 2], "iyy": i[1, 1], "iyz": i[1, 2], "izz": i[2, 2]}
             for name, value in entries.items():
-                element.find("inertia").set(name, repr(float(value)))
+                _child(element, "inertia").set(name, repr(float(value)))
         return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode")
+
+
+def _child(element: ET.Element, tag: str) -> ET.Element:
+    """``element``'s child ``tag``, which the Panda's URDF has (ValueError if not)."""
+    child = element.find(tag)
+    if child is None:
+        raise ValueError(f"the URDF's <{element.tag}> has no <{tag}>")
+    return child
+
+
+def _attribute(element: ET.Element, name: str) -> str:
+    """``element``'s attribute ``name`` (ValueError if it has none)."""
+    value = element.get(name)
+    if value is None:
+        raise ValueError(f"the URDF's <{element.tag}> has no {name}=")
+    return value

@@ -200,7 +200,7 @@ class BarrierFilter:
         events = []
         if solution is None:
             if not self._infeasible:
-                worst = min(terms, key=terms.get) if terms else ""
+                worst = min(terms, key=lambda name: terms[name]) if terms else ""
                 events.append(
                     SafetyEvent(
                         "cbf_infeasible",

@@ -306,7 +306,9 @@ class TorqueBarriers:
         ends = np.cumsum([0, *sizes])
         self.slices = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(ends))
         self.size = int(ends[-1])
-        self.deltas = np.concatenate([np.full(s, o.delta) for s, o in zip(sizes, self.obstacles, strict=True)] or [[]])
+        self.deltas = np.concatenate(
+            [np.full(s, o.delta) for s, o in zip(sizes, self.obstacles, strict=True)] or [np.zeros(0)]
+        )
         self.closing = np.zeros(self.size)
         self._values = np.zeros((n + 4, self.size))
         # Per moving obstacle: (t, body points, clearances) of the tick it was last seen to move.
@@ -616,7 +618,7 @@ class TorqueBarrierFilter:
             else:
                 tau, slack = relaxed
             if not self._infeasible:
-                worst = min(terms, key=terms.get) if terms else ""
+                worst = min(terms, key=lambda name: terms[name]) if terms else ""
                 applied = "least-violation torque"
                 if relaxed is None:
                     applied = "nominal torque clipped (relaxed QP not solved)"

@@ -56,6 +56,7 @@ import numpy as np
 from ergsim import checks
 from ergsim.erg.constraints.base import Constraint
 from ergsim.erg.prediction import Prediction
+from ergsim.errors import ParameterError
 from ergsim.robot.model import Configuration, RobotModel
 
 
@@ -199,7 +200,7 @@ class TerminalSpeedConstraint(Constraint):
     ) -> None:
         super().__init__(name, kappa, dsm)
         if not (joints or end_effector):
-            raise checks.ParameterError(name, "must watch the joint speeds, the end-effector speeds or both")
+            raise ParameterError(name, "must watch the joint speeds, the end-effector speeds or both")
         self.tail = tail
         n = tail.robot.nq
         dq_max = checks.positive_vector(f"{name}.dq_max", dq_max, n)
