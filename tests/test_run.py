@@ -91,7 +91,7 @@ def test_every_message_of_a_real_log_decodes_with_its_schema(finished):
     metadata = contents.metadata["scenario"]
     assert metadata["name"] == "short" and {"ergsim", "pinocchio", "pybullet"} <= metadata.keys()
     resolved = yaml.safe_load(metadata["yaml"])  # the resolved scenario: includes merged, defaults filled
-    assert "include" not in resolved and len(resolved["robot"]["kp"]) == 7  # from configs/panda.yaml
+    assert resolved["include"] == [] and len(resolved["robot"]["kp"]) == 7  # whole (nothing to merge); panda.yaml's
     (wall,) = resolved["obstacles"]["walls"]
     assert wall["name"] == "wall" and wall["normal_deg"] == 310  # as the file gives it
     assert wall["eta"] == 0.001  # a default the file leaves out
