@@ -90,8 +90,8 @@ def explain(
                 f"beyond the prediction horizon: q_v had been held {held:.3f} s (horizon {horizon:.3f} s) and "
                 f"erg.terminal has no {terminal} set to hold the limit after it"
             )
-        after = f"despite the {terminal} terminal set" if terminal is not None else "(no terminal set holds torques)"
-        return f"beyond the prediction horizon: q_v had been held {held:.3f} s (horizon {horizon:.3f} s), {after}"
+        after = f", despite the {terminal} terminal set" if terminal is not None else "; no terminal set holds torques"
+        return f"beyond the prediction horizon: q_v had been held {held:.3f} s (horizon {horizon:.3f} s){after}"
     where = "within the prediction horizon that accepted q_v"
     if plant_effects:
         return f"{where}: the plant is not the model ({', '.join(plant_effects)})"
