@@ -257,6 +257,7 @@ def paired_time_cost(
     faster: str = "paper",
     model: str = "segments",
     group: tuple[str, str] | None = None,
+    metric: str = "time_to_reach_s",
 ) -> dict:
     """What terminal set ``slower`` costs in speed against ``faster`` on the same scenes, with
     the body model ``model`` (or, for another campaign's rows, those whose column ``group[0]``
@@ -264,7 +265,8 @@ def paired_time_cost(
 
     Medians over reached runs alone compare different scenes; this pairs them: scenes both
     reached, the median of their time difference (s) and of its ratio, and the scenes reached
-    by only one of the two.
+    by only one of the two. ``metric``: the time compared (``time_to_reach_s``, to q_r; the
+    static campaign's scenes, whose targets obstacles often hide, compare ``time_to_settle_s``).
     """
     column, value = group if group is not None else ("model", model)
 
@@ -275,7 +277,7 @@ def paired_time_cost(
     seeds = sorted({seed for seed, terminal in by_job if (seed, slower) in by_job and (seed, faster) in by_job})
     extra, ratio, only_slower, only_faster = [], [], 0, 0
     for seed in seeds:
-        t_slow, t_fast = by_job[seed, slower]["time_to_reach_s"], by_job[seed, faster]["time_to_reach_s"]
+        t_slow, t_fast = by_job[seed, slower].get(metric), by_job[seed, faster].get(metric)
         if t_slow is not None and t_fast is not None:
             extra.append(t_slow - t_fast)
             if t_fast > 0:
@@ -285,6 +287,7 @@ def paired_time_cost(
         elif t_fast is not None:
             only_faster += 1
     return {
+        "metric": metric,
         "scenes": len(seeds),
         "both_reached": len(extra),
         "median_extra_time_s": float(np.median(extra)) if extra else math.nan,
@@ -328,6 +331,7 @@ def table(results: Sequence[dict]) -> list[dict]:
         every = [r for r in results if r["model"] == model and r["terminal"] == terminal]
         runs = [r for r in every if r.get("max_violation") is not None]
         reached = [r["time_to_reach_s"] for r in runs if r.get("time_to_reach_s") is not None]
+        settled = [r["time_to_settle_s"] for r in runs if r.get("time_to_settle_s") is not None]
         meshes = [r["max_mesh_violation"] for r in runs if r.get("max_mesh_violation") is not None]
         rows.append(
             {
@@ -342,6 +346,8 @@ def table(results: Sequence[dict]) -> list[dict]:
                 "worst_mesh_violation_mm": 1e3 * max(meshes, default=0.0),
                 "reached": len(reached),
                 "median_time_to_reach_s": float(np.median(reached)) if reached else math.nan,
+                "settled": len(settled),
+                "median_time_to_settle_s": float(np.median(settled)) if settled else math.nan,
                 "median_dsm_zero_fraction": float(np.median([r["dsm_zero_fraction"] for r in runs]))
                 if runs
                 else math.nan,
@@ -360,17 +366,18 @@ def manifest(scenes: int, seed: int) -> dict:
         "first_seed": seed,
         "ergsim": ergsim.__version__,
         "axes": ["zeta", "terminal", "model", "erg_rate", "seed"],
-        "metrics": ["max_violation", "min_clearance", "max_mesh_violation", "time_to_reach_s"],
+        "metrics": ["max_violation", "min_clearance", "max_mesh_violation", "time_to_reach_s", "time_to_settle_s"],
     }
 
 
 def paired_sentence(what: str, pair: dict) -> str:
     """One paragraph of :func:`paired_time_cost`'s figures (``what``: the scenes' group)."""
+    done = "settled" if pair.get("metric") == "time_to_settle_s" else "reached"
     return (
-        f"Same scenes ({what}), ergsim's default set against [energy]: of {pair['scenes']} scenes both reached "
+        f"Same scenes ({what}), ergsim's default set against [energy]: of {pair['scenes']} scenes both {done} "
         f"{pair['both_reached']}, taking a median {pair['median_extra_time_s']:+.2f} s longer "
         f"(90th percentile {pair['p90_extra_time_s']:+.2f} s; median ratio {pair['median_time_ratio']:.2f}); "
-        f"{pair['only_default_reached']} reached only with the default set, "
+        f"{pair['only_default_reached']} {done} only with the default set, "
         f"{pair['only_paper_reached']} only with the paper's."
     )
 
@@ -379,8 +386,8 @@ def markdown(rows: list[dict], scenes: int, seed: int, paired: dict[str, dict] |
     """The campaign's ``table.md``: :func:`table`'s rows, then the paired time cost per body model."""
     columns = (
         "body model", "terminal set", "runs", "violations > 0.5 mm (model)", "worst (mm)",
-        "mesh violations > 0.5 mm", "worst mesh (mm)", "reached", "median time to reach (s)",
-        "median Δ = 0 share", "runs with limit violations", "failed",
+        "mesh violations > 0.5 mm", "worst mesh (mm)", "reached q_r", "median time to reach (s)",
+        "settled", "median time to settle (s)", "median Δ = 0 share", "runs with limit violations", "failed",
     )  # fmt: skip
     cells = [
         (
@@ -393,6 +400,8 @@ def markdown(rows: list[dict], scenes: int, seed: int, paired: dict[str, dict] |
             f"{row['worst_mesh_violation_mm']:.2f}",
             row["reached"],
             f"{row['median_time_to_reach_s']:.2f}",
+            row["settled"],
+            f"{row['median_time_to_settle_s']:.2f}",
             f"{row['median_dsm_zero_fraction']:.3f}",
             row["limit_violations"],
             row["failed"],

@@ -165,6 +165,23 @@ def test_paired_time_cost_compares_the_same_scenes():
     assert (cost["only_default_reached"], cost["only_paper_reached"]) == (1, 1)
 
 
+def test_the_static_campaign_pairs_and_tables_the_time_to_settle():
+    """Its targets often lie behind the obstacles (q_r not reached in 4 s): the time to settle
+    onto where q_v ends is what the terminal sets' cost is compared on."""
+    results = [
+        {**_run(0, "paper", None), "time_to_settle_s": 1.0},
+        {**_run(0, "default", None), "time_to_settle_s": 1.4},
+        {**_run(1, "paper", None), "time_to_settle_s": 2.0},
+        {**_run(1, "default", None), "time_to_settle_s": None},
+    ]
+    cost = campaign.paired_time_cost(results, metric="time_to_settle_s")
+    assert cost["both_reached"] == 1 and cost["median_extra_time_s"] == pytest.approx(0.4)
+    assert "both settled 1" in campaign.paired_sentence("segments", cost)
+    paper, default = campaign.table(results)
+    assert (paper["reached"], paper["settled"], paper["median_time_to_settle_s"]) == (0, 2, 1.5)
+    assert "| settled | median time to settle (s) |" in campaign.markdown([paper, default], 2, 0)
+
+
 @pytest.mark.slow
 def test_resume_keeps_finished_runs_and_runs_the_rest(tmp_path):
     command = ["campaign", "--terminal", "default", "--model", "segments", "-o", str(tmp_path), "-q"]

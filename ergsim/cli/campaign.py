@@ -154,7 +154,11 @@ def command(
     results = sweep_runs.run(
         cases, options, output, run, title=title, manifest=manifest, quiet=quiet, derive=campaigns.derive
     )
-    paired = {m: campaigns.paired_time_cost(results, model=m) for m in models} if len(terminals) == 2 else {}
+    paired = (
+        {m: campaigns.paired_time_cost(results, model=m, metric="time_to_settle_s") for m in models}
+        if len(terminals) == 2
+        else {}
+    )
     text = campaigns.markdown(campaigns.table(results), scenes, seed, paired)
     _verdict(output, text, campaigns.failures(results))
 
