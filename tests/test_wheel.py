@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -45,7 +47,7 @@ def run(command: list[str], cwd: Path, timeout: float) -> subprocess.CompletedPr
 
 
 @pytest.fixture(scope="module")
-def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def installed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """The bin/ folder of a fresh environment into which pip installed the wheel of this tree."""
     base = tmp_path_factory.mktemp("wheel")
     wheels = base / "dist"
@@ -58,7 +60,8 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     fresh = base / "fresh"
     run([sys.executable, "-m", "venv", str(fresh)], cwd=base, timeout=300)
     run([str(fresh / "bin" / "python"), "-m", "pip", "install", "--quiet", str(wheel)], cwd=base, timeout=1800)
-    return fresh / "bin"
+    yield fresh / "bin"
+    shutil.rmtree(fresh, ignore_errors=True)  # 1.4 GB: not kept with pytest's last temporary folders
 
 
 def test_the_wheel_runs_a_ten_line_scenario_outside_the_repo(installed: Path, tmp_path: Path) -> None:
