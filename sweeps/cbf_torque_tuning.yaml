@@ -11,8 +11,8 @@ description: >
 # seeds 0-99). Each scene's start, step and obstacles are its generator's, rounded to 0.1 mm
 # and 1e-4 rad, with the capsule body (robot.link_radii: panda) on the ideal plant; `seed`
 # labels the scene. The base is the campaign's robot and rates (configs/erg_paper.yaml through
-# static_table_shelf_capsules.yaml, whose own expect is dropped). 144 cases, about 40 min on
-# this 2-core machine with -j 2 while it is shared (the filter runs in Python at 1 kHz).
+# static_table_shelf_capsules.yaml, whose own expect is dropped). 144 cases, 16 min on a quiet
+# 2-core machine with -j 2 (the filter runs in Python at 1 kHz).
 base: ../scenarios/static_table_shelf_capsules.yaml
 set:
   safety.method: cbf_torque
