@@ -9,13 +9,16 @@ STAMP := $(VENV)/.installed
 setup: $(STAMP)
 
 # The compiled ERG kernel (src/erg_kernel) is built by the install: a change to it re-installs.
-# The build requirements (pyproject.toml's build-system) go into .venv and the kernel is built
-# without isolation into build/, so a later wheel (tests/test_wheel.py) reuses that build.
+# The build requirements (pyproject.toml's build-system, and cmake/ninja where scikit-build-core
+# finds none fit on the machine: what an isolated build would add) go into .venv and the kernel
+# is built without isolation into build/, so a later wheel (tests/test_wheel.py) reuses it.
 $(STAMP): pyproject.toml CMakeLists.txt $(wildcard src/erg_kernel/*)
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "ergsim needs Python >= 3.11, found " + sys.version.split()[0])'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet $$($(BIN)/python -c 'import tomllib; print(" ".join(tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]))')
+	more=$$($(BIN)/python -c 'from scikit_build_core.build import get_requires_for_build_editable as more; print(" ".join(more()))'); \
+	  test -z "$$more" || $(BIN)/python -m pip install --quiet $$more
 	$(BIN)/python -m pip install --quiet --no-build-isolation -e '.[dev,ray]'
 	touch $(STAMP)
 
