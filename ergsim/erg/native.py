@@ -125,26 +125,20 @@ def _body_arrays(obstacle: ObstacleConstraint, n_points: int) -> tuple[list[int]
     return [int(i) for i in body.starts], [int(i) for i in body.ends], np.array(body.radii), np.array(body.point_radii)
 
 
-def _by_kind(constraint: Constraint) -> Any:
-    """``constraint`` for reading the attributes of its ``kind`` (an obstacle kind's class lives in
-    ergsim.obstacles, above this layer: the dispatch is on the kind's name, not on its type)."""
-    return constraint
-
-
 def compiled_geometry(obstacle: ObstacleConstraint) -> Any:
     """The kernel's struct for an obstacle's current geometry (``Wall``, ``Sphere``, ``Cylinder``,
     ``Box``: the Python attributes by name)."""
     native = native_module()
     kind = obstacle.kind
-    obstacle = _by_kind(obstacle)
+    o: Any = obstacle  # read by its kind's attributes: the kinds' classes live above this layer
     if kind == "wall":
-        return native.Wall(normal=obstacle.normal, offset=obstacle.offset)
+        return native.Wall(normal=o.normal, offset=o.offset)
     if kind == "sphere":
-        return native.Sphere(center=obstacle.center, radius=obstacle.radius)
+        return native.Sphere(center=o.center, radius=o.radius)
     if kind == "cylinder":
-        return native.Cylinder(start=obstacle.start, end=obstacle.end, radius=obstacle.radius)
+        return native.Cylinder(start=o.start, end=o.end, radius=o.radius)
     if kind == "box":
-        return native.Box(center=obstacle.center, rotation=obstacle.rotation, half=obstacle.half)
+        return native.Box(center=o.center, rotation=o.rotation, half=o.half)
     raise NativeUnsupported(f"the obstacle kind {kind!r} is not compiled")  # pragma: no cover - check_supported
 
 
@@ -168,15 +162,15 @@ def compiled_obstacle(obstacle: ObstacleConstraint, n_points: int) -> Any:
 def sync_obstacle(obstacle: ObstacleConstraint, compiled: Any) -> None:
     """Copy an obstacle's current geometry (people's parts move every tick) to its twin."""
     kind = obstacle.kind
-    obstacle = _by_kind(obstacle)
+    o: Any = obstacle  # read by its kind's attributes: the kinds' classes live above this layer
     if kind == "wall":
-        compiled.set_wall(obstacle.normal, obstacle.offset)
+        compiled.set_wall(o.normal, o.offset)
     elif kind == "sphere":
-        compiled.set_sphere(obstacle.center, obstacle.radius)
+        compiled.set_sphere(o.center, o.radius)
     elif kind == "cylinder":
-        compiled.set_cylinder(obstacle.start, obstacle.end, obstacle.radius)
+        compiled.set_cylinder(o.start, o.end, o.radius)
     elif kind == "box":
-        compiled.set_box(obstacle.center, obstacle.rotation, obstacle.half)
+        compiled.set_box(o.center, o.rotation, o.half)
     else:  # pragma: no cover - check_supported refuses it first
         raise NativeUnsupported(f"the obstacle kind {kind!r} is not compiled")
 
@@ -208,7 +202,7 @@ def compiled_parameters(constraint: Constraint, obstacles: dict[int, int]) -> An
     """The kernel's struct of a constraint's parameters (by the Python attributes' names);
     ``obstacles`` maps each obstacle constraint (its id) to its index in the kernel."""
     native = native_module()
-    c = _by_kind(constraint)
+    c: Any = constraint  # read by its kind's attributes
     if isinstance(c, ObstacleConstraint):
         return native.ObstacleTerm(obstacle=obstacles[id(c)])
     kind = c.kind

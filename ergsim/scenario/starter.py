@@ -6,26 +6,40 @@ default configuration (no ``include:``). What it writes validates and runs as wr
 
 from __future__ import annotations
 
+from ergsim.obstacles import KINDS
+
 #: One example of each static obstacle kind, placed beside the starting reference's path (not on
-#: it: the robot must not start within δ of one), with what its keys mean.
-OBSTACLES: dict[str, str] = {
-    "sphere": """\
+#: it: the robot must not start within δ of one), with what its keys mean: (its name, its YAML).
+OBSTACLES: dict[str, tuple[str, str]] = {
+    "sphere": (
+        "ball",
+        """\
   spheres:                            # a ball: centre (m, robot base frame), radius (m)
     - {name: ball, center: [0.62, 0.0, 0.38], radius: 0.06, delta: 0.01, zeta: 0.4, kappa: 150}
 """,
-    "cylinder": """\
+    ),
+    "cylinder": (
+        "post",
+        """\
   cylinders:                          # a post: its axis from p0 to p1 (m), radius (m)
     - {name: post, p0: [0.45, 0.16, 0.35], p1: [0.45, 0.16, 0.8], radius: 0.04, delta: 0.01, zeta: 0.4, kappa: 150}
 """,
-    "box": """\
+    ),
+    "box": (
+        "table",
+        """\
   boxes:                              # a table: centre (m), edge lengths (m), rpy_deg turns it
     - {name: table, center: [0.4, -0.5, 0.2], size: [0.5, 0.4, 0.1], rpy_deg: [0, 0, 0],
        delta: 0.01, zeta: 0.2, kappa: 150}
 """,
-    "wall": """\
+    ),
+    "wall": (
+        "wall",
+        """\
   walls:                              # a plane n·p = d: normal at normal_deg (deg about z), d (m)
     - {name: wall, normal_deg: 310, d: 0.75, delta: 0.01, zeta: 0.25, kappa: 100}
 """,
+    ),
 }
 
 #: The choices of ``ergsim new --obstacle``.
@@ -107,7 +121,7 @@ def starter_scenario(
     if unknown:
         raise ValueError(f"unknown obstacle kind {unknown[0]!r}; expected one of {', '.join(OBSTACLE_KINDS)}")
     kinds = list(dict.fromkeys(obstacles))
-    parts = [kind + "s" if kind != "box" else "boxes" for kind in kinds]
+    parts = [KINDS[kind].group for kind in kinds]
     what = ["a pose reference" if pose else "two joint steps"]
     what += [", ".join(parts)] if parts else []
     what += ["a person reaching in"] if person else []
@@ -116,9 +130,8 @@ def starter_scenario(
     )
     text += _POSE_REFERENCE if pose else _JOINT_REFERENCE
     if kinds:
-        text += _OBSTACLES_HEADER + "".join(OBSTACLES[kind] for kind in kinds)
+        text += _OBSTACLES_HEADER + "".join(OBSTACLES[kind][1] for kind in kinds)
     if person:
         text += _PERSON
-    names = {"sphere": "ball", "cylinder": "post", "box": "table", "wall": "wall"}
-    bounds = "".join(f"  max_violation: {{{names[kind]}: 0.0}}        # m: never inside it\n" for kind in kinds[:1])
+    bounds = f"  max_violation: {{{OBSTACLES[kinds[0]][0]}: 0.0}}        # m: never inside it\n" if kinds else ""
     return text + _EXPECT.format(bounds=bounds)

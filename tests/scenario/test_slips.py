@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 from ergsim.cli import main
 from ergsim.plot.sweep import left_out
-from ergsim.scenario import load_scenario
+from ergsim.scenario import ScenarioError, load_scenario
 from tests.paths import ROOT
 from tests.scenario.helpers import BODY_LINE, problems_of, scenario_file
 
@@ -67,7 +67,7 @@ def test_a_trace_started_part_way_in() -> None:
     assert b.end_time == pytest.approx(a.end_time - 2.5)
     for t in (0.0, 1.0, 2.4):
         np.testing.assert_allclose(b.position(t), a.position(t + 2.5), equal_nan=True)
-    with pytest.raises(Exception) as info:
+    with pytest.raises(ScenarioError) as info:
         load_scenario(EXP6, [f"humans[0].trace.start={math.floor(a.end_time)}"])
     assert "started" in str(info.value) and "before the end of the run" in str(info.value)
 
