@@ -133,6 +133,10 @@ class TerminalSpeed:
     angular_max: float
     def __init__(self, dq_max: ArrayLike, linear_max: float, angular_max: float) -> None: ...
 
+class TerminalTorque:
+    tau_max: Array
+    def __init__(self, tau_max: ArrayLike) -> None: ...
+
 class ObstacleTerm:
     obstacle: int
     def __init__(self, obstacle: int) -> None: ...
@@ -146,6 +150,7 @@ ConstraintParameters: TypeAlias = (
     | TerminalClearance
     | TerminalJointRange
     | TerminalSpeed
+    | TerminalTorque
     | ObstacleTerm
 )
 
@@ -193,7 +198,8 @@ class Kernel:
     def navigation(self, q_v: ArrayLike, q_r: ArrayLike, /) -> tuple[Array, Array]:
         """(ρ_att, ρ_rep) at ``q_v`` towards ``q_r``."""
     def steady_state_margins(self, q_v: ArrayLike, /) -> Array: ...
-    def tail_speed_bounds(self, q_v: ArrayLike, q: ArrayLike, dq: ArrayLike, /) -> Array: ...
+    def tail_bounds(self, q_v: ArrayLike, q: ArrayLike, dq: ArrayLike, /) -> Array:
+        """LinearisedTail.bounds: 2n + 2 entries, the speeds (rad/s, m/s) then the torques (Nm)."""
     def dsm(
         self, q: ArrayLike, dq: ArrayLike, candidates: ArrayLike, safeguard: bool = False, stop_at_zero: bool = False
     ) -> tuple[Array, Array, NDArray[np.bool_], NDArray[np.bool_]]:

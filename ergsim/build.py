@@ -40,6 +40,7 @@ from ergsim.erg.constraints import (
     TerminalEnergyConstraint,
     TerminalJointRangeConstraint,
     TerminalSpeedConstraint,
+    TerminalTorqueConstraint,
     TorqueConstraint,
 )
 from ergsim.erg.constraints.terminal_limits import LinearisedTail
@@ -340,7 +341,8 @@ def build_terminal_clearance(world: World) -> list[Constraint]:
 
 def build_terminal_limits(world: World) -> list[Constraint]:
     """The terminal sets of the robot's own limits among ``erg.terminal``: Γ_q (``joint_range``)
-    and the linearised tail's speed bounds (``speed``), :mod:`ergsim.erg.constraints.terminal_limits`."""
+    and the linearised tail's speed and torque bounds (``speed``, ``torque``, over one tail),
+    :mod:`ergsim.erg.constraints.terminal_limits`."""
     scenario = world.scenario
     erg, limits = scenario.erg, erg_limits(scenario, world.limits)
     built: list[Constraint] = []
@@ -348,8 +350,8 @@ def build_terminal_limits(world: World) -> list[Constraint]:
         kappa = erg.terminal_joint_range.kappa
         built.append(TerminalJointRangeConstraint(limits.q_min, limits.q_max, scenario.robot.kp, kappa))
     joints, end_effector = erg.joint_velocity.enabled, erg.ee_velocity.enabled
+    tail = LinearisedTail(world.robot, scenario.robot.kp, scenario.robot.kd)
     if "speed" in erg.terminal and (joints or end_effector):  # it extends those terms past the horizon
-        tail = LinearisedTail(world.robot, scenario.robot.kp, scenario.robot.kd)
         built.append(
             TerminalSpeedConstraint(
                 tail,
@@ -361,6 +363,8 @@ def build_terminal_limits(world: World) -> list[Constraint]:
                 end_effector=end_effector,
             )
         )
+    if "torque" in erg.terminal and erg.torque.enabled:  # it extends that term past the horizon
+        built.append(TerminalTorqueConstraint(tail, limits.tau_max, erg.terminal_torque.kappa))
     return built
 
 

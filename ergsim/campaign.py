@@ -51,6 +51,7 @@ from ergsim.robot.base import BASE_TOLERANCE, base_depth
 from ergsim.robot.body import Body
 from ergsim.robot.capsules import panda_link_radii
 from ergsim.scenario import scenario_from_document
+from ergsim.scenario.schema import TERMINAL_SETS as EVERY_TERMINAL_SET
 from ergsim.sim.status import REFLEX_KINDS
 from ergsim.sweep.cases import Case as SweepCase
 from ergsim.sweep.results import make_row
@@ -58,8 +59,9 @@ from ergsim.sweep.runner import RunOptions
 from ergsim.sweep.runner import run_case as run_sweep_case
 from ergsim.tables import markdown_lines
 
-#: The terminal sets a campaign compares, by the name used in tables and JSON lines.
-TERMINAL_SETS = {"paper": ("energy",), "default": ("energy", "clearance", "joint_range", "speed")}
+#: The terminal sets a campaign compares, by the name used in tables and JSON lines: the paper's
+#: and ergsim's default (every set, as configs/erg_paper.yaml has them).
+TERMINAL_SETS = {"paper": ("energy",), "default": EVERY_TERMINAL_SET}
 #: The ERG's models of the robot's body a campaign compares: name -> robot.link_radii.
 MODELS = {"segments": "none", "capsules": "panda"}
 #: A violation larger than this counts (m): the tolerance of the paper's wall experiments (the

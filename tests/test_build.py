@@ -23,6 +23,7 @@ def test_exp3_world_has_the_papers_parameters():
         "terminal_clearance",
         "terminal_joint_range",
         "terminal_speed",
+        "terminal_torque",
         "wall",
     ]
     assert not any(isinstance(c, EEVelocityConstraint) for c in governor.constraints)  # ee_velocity disabled

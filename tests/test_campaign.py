@@ -81,7 +81,7 @@ def test_table():
     assert (paper["runs"], paper["violations"], paper["reached"], paper["limit_violations"]) == (2, 1, 1, 1)
     assert paper["worst_violation_mm"] == pytest.approx(10.0)
     assert paper["median_time_to_reach_s"] == 1.0 and paper["median_dsm_zero_fraction"] == pytest.approx(0.2)
-    assert default["sets"] == "energy+clearance+joint_range+speed" and default["violations"] == 0
+    assert default["sets"] == "energy+clearance+joint_range+speed+torque" and default["violations"] == 0
 
 
 @pytest.mark.slow
@@ -98,15 +98,15 @@ def test_campaign_command(tmp_path):
         (1, "default", "segments"),
     ]
     assert all(r["min_mesh_clearance"] is not None for r in lines)  # the meshes are measured
-    assert "| segments | energy+clearance+joint_range+speed | 2 | 0 |" in result.output
+    assert "| segments | energy+clearance+joint_range+speed+torque | 2 | 0 |" in result.output
     assert (
-        "| capsules | energy+clearance+joint_range+speed | 2 | 0 | 0.00 | 0 | 0.00 |" in result.output
+        "| capsules | energy+clearance+joint_range+speed+torque | 2 | 0 | 0.00 | 0 | 0.00 |" in result.output
     )  # no mesh crosses
     assert "| runs with limit violations | failed |" in result.output
     (row,) = [
         line
         for line in result.output.splitlines()
-        if line.startswith("| capsules | energy+clearance+joint_range+speed |")
+        if line.startswith("| capsules | energy+clearance+joint_range+speed+torque |")
     ]
     assert row.endswith("| 0 | 0 |")  # no run with limit violations, none failed
     assert (tmp_path / "table.md").read_text().strip() in result.output
@@ -201,7 +201,7 @@ def test_resume_keeps_finished_runs_and_runs_the_rest(tmp_path):
     assert [(r["seed"], r["wall_time_s"] == -1.0) for r in lines] == [(0, True), (1, False)]
     parquet = read_rows(tmp_path / "rows.parquet")
     assert [(r["seed"], r["wall_time_s"] == -1.0) for r in parquet] == [(0, True), (1, False)]
-    assert "| segments | energy+clearance+joint_range+speed | 2 | 0 |" in resumed.output
+    assert "| segments | energy+clearance+joint_range+speed+torque | 2 | 0 |" in resumed.output
 
 
 @pytest.mark.slow
@@ -212,7 +212,7 @@ def test_comparing_both_sets_reports_the_paired_speed_cost(tmp_path):
     assert result.exit_code == 0, result.output
     assert (
         "| segments | energy | 1 |" in result.output
-        and "| segments | energy+clearance+joint_range+speed | 1 |" in result.output
+        and "| segments | energy+clearance+joint_range+speed+torque | 1 |" in result.output
     )
     assert "Same scenes (segments), ergsim's default set against [energy]: of 1 scenes" in result.output
 
@@ -258,7 +258,7 @@ def test_make_test_campaign_fails_on_a_violation_with_the_default_set(tmp_path):
     result = CliRunner().invoke(main, [*command, "-o", str(tmp_path), "--resume"])
     assert result.exit_code == 1, result.output
     assert "VIOLATION: seed 0 (segments, default set): 12.30 mm into an obstacle" in result.output
-    assert "| segments | energy+clearance+joint_range+speed | 1 | 1 | 12.30 |" in result.output
+    assert "| segments | energy+clearance+joint_range+speed+torque | 1 | 1 | 12.30 |" in result.output
     assert json.loads((tmp_path / "rows.jsonl").read_text()) == row
 
 
@@ -277,7 +277,7 @@ def test_the_campaign_is_a_sweep_of_validated_scenes():
     assert first.document["robot"]["q0"] == list(scene.start) and first.document["robot"]["link_radii"] == "none"
     assert cases[2].document["robot"]["link_radii"] == "panda"
     assert first.document["erg"]["terminal"] == ["energy"]
-    assert cases[1].document["erg"]["terminal"] == ["energy", "clearance", "joint_range", "speed"]
+    assert cases[1].document["erg"]["terminal"] == ["energy", "clearance", "joint_range", "speed", "torque"]
     names = first.meta["obstacles"]
     assert names == [entry["name"] for _, entry in scene.entries]
     row = {f"max_violation.{n}": 0.001 * i for i, n in enumerate(names)}

@@ -10,6 +10,8 @@ from ergsim.cli import main
 from ergsim.robot import PandaLimits
 from ergsim.scenario import scenario_from_document
 from ergsim.sweep.results import read_rows
+from ergsim.sweep.runner import RunOptions
+from ergsim.sweep.runner import run_case as run_sweep_case
 
 
 def test_scenes_are_reproducible_and_of_both_shapes():
@@ -44,7 +46,7 @@ def test_every_scene_is_a_valid_scenario_on_both_plants():
         for plant in limits.PLANTS:
             document = limits.generate(seed).scenario(limits.TERMINAL_SETS["default"], plant)
             scenario = scenario_from_document(document, "<test>")
-            assert scenario.erg.terminal == ("energy", "clearance", "joint_range", "speed")
+            assert scenario.erg.terminal == ("energy", "clearance", "joint_range", "speed", "torque")
             assert (scenario.plant is None) == (plant == "ideal")
 
 
@@ -87,6 +89,19 @@ def test_the_command_runs_scenes_and_writes_the_table(tmp_path):
     assert {r["shape"] for r in rows} == {"near_limit", "fast_move"}
     assert all(r["status"] == "completed" and "limits_exceeded" in r for r in rows)
     text = (out / "table.md").read_text()
-    assert "Limits campaign: 2 scenes from seed 1." in text and "| ideal | energy+clearance+joint_range+speed |" in text
+    assert "Limits campaign: 2 scenes from seed 1." in text
+    assert "| ideal | energy+clearance+joint_range+speed+torque |" in text
     assert json.loads((out / "sweep.json").read_text())["kind"] == "limits"
     assert result.exit_code == (1 if limits.failures(rows) else 0)
+
+
+def test_the_torque_terminal_set_holds_the_torques_after_the_horizon():
+    """Scene 436, the one of 500 whose PD + g transient passed joint 2's torque limit 0.3 s after
+    q_v last moved (0.145 Nm) before the torque terminal set: with ergsim's default set no limit
+    is exceeded and no reflex fires; without the torque set the excess returns."""
+    default = limits.run_case(436, "default")
+    assert default["status"] == "completed" and default["limits_exceeded"] == "" and default["reflex_count"] == 0
+    assert default["max_violation.torque"] <= limits.LIMIT_TOLERANCES["torque"]
+    (case,) = limits.sweep_cases([436], ["default"], overrides=["erg.terminal=[energy, clearance, joint_range, speed]"])
+    without = run_sweep_case(case, RunOptions(logs="none")).row
+    assert without["max_violation.torque"] > 0.1

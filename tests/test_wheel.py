@@ -78,7 +78,13 @@ def test_the_wheel_runs_a_ten_line_scenario_outside_the_repo(installed: Path, tm
     read = "import ergsim; print(ergsim.read_log('out/first/first.mcap').metadata['scenario']['yaml'])"
     resolved = yaml.safe_load(run([str(installed / "python"), "-c", read], cwd=folder, timeout=120).stdout)
     assert resolved["robot"]["link_radii"] == "panda"  # ergsim's default body, from the package's default
-    assert resolved["erg"]["terminal"] == ["energy", "clearance", "joint_range", "speed"]  # ... its terminal sets
+    assert resolved["erg"]["terminal"] == [
+        "energy",
+        "clearance",
+        "joint_range",
+        "speed",
+        "torque",
+    ]  # ... its terminal sets
 
 
 def test_the_wheel_carries_the_named_configurations(installed: Path, tmp_path: Path) -> None:

@@ -13,13 +13,15 @@ erg:
   prediction: {dt: 0.002, steps: 100}               # s, and samples: a 200 ms horizon
   # Terminal sets after the 200 ms horizon: the paper's energy bound (41); Gamma(q_v), which keeps
   # the arm off static obstacles (docs/terminal-clearance.md); Gamma_q(q_v), which keeps every joint
-  # in its range, and the speed set, which bounds the joint and end-effector speeds on the closed
-  # loop linearised at q_v (docs/terminal-limits.md). [energy] alone is the paper's method.
-  terminal: [energy, clearance, joint_range, speed]
+  # in its range, and the speed and torque sets, which bound the joint and end-effector speeds and
+  # the joint torques on the closed loop linearised at q_v (docs/terminal-limits.md). [energy]
+  # alone is the paper's method.
+  terminal: [energy, clearance, joint_range, speed, torque]
   terminal_energy: {e_term: 12.0, kappa: 7.5}       # J; eq. (41)
   terminal_clearance: {kappa: 7.5}                  # on Gamma(q_v) - V, J
   terminal_joint_range: {kappa: 7.5}                # on Gamma_q(q_v) - V, J
   terminal_speed: {kappa: 70.0}                     # on the speed limits less their bounds, rad/s and m/s
+  terminal_torque: {kappa: 9.0}                     # on the torque limits less their bounds, Nm
   torque: {kappa: 9.0}                              # eq. (34)
   joint_position: {kappa: 115.0, delta: 0.1, zeta: 0.15}   # delta, zeta in rad; eqs. (16), (35)
   joint_velocity: {kappa: 70.0}                     # eq. (36)

@@ -38,6 +38,7 @@ NATIVE_CONSTRAINT_KINDS = (
     "terminal_clearance",
     "terminal_joint_range",
     "terminal_speed",
+    "terminal_torque",
 )
 #: The order of ``Kernel.tick``'s times, the keys of GovernorStep.compute_ms.
 TIME_PARTS = ("nf", "prediction", "margins", "dsm", "safeguard", "total")
@@ -227,6 +228,8 @@ def compiled_parameters(constraint: Constraint, obstacles: dict[int, int]) -> An
         return native.TerminalJointRange(q_min=c.q_min, q_max=c.q_max)
     if kind == "terminal_speed":
         return native.TerminalSpeed(dq_max=c.dq_max, linear_max=c.linear_max, angular_max=c.angular_max)
+    if kind == "terminal_torque":
+        return native.TerminalTorque(tau_max=c.tau_max)
     raise NativeUnsupported(f"the constraint kind {kind!r} ({c.name}) is not compiled")  # pragma: no cover
 
 

@@ -6,7 +6,7 @@ a reflex means one of that promise's conditions did not hold. What the run knows
 - which safety layer ran (none: q_r goes to PD + g as is; another method than the ERG);
 - whether the scenario left the limit's DSM term out (``erg.<term>.enabled: false``, as the
   paper's Exp. 3 does for the end-effector speeds) or the terminal set that holds it after the
-  horizon (``erg.terminal`` without ``joint_range`` or ``speed``);
+  horizon (``erg.terminal`` without ``joint_range``, ``speed`` or ``torque``);
 - when q_v last moved before the reflex: if longer ago than the prediction horizon T, the
   instant lies beyond every prediction that accepted q_v (what the terminal sets are for);
   within T, the accepting prediction covered it, so the plant did not do what the model
@@ -36,6 +36,7 @@ TERMINAL_OF_LIMIT = {
     "joint_velocity": "speed",
     "ee_linear_velocity": "speed",
     "ee_angular_velocity": "speed",
+    "torque": "torque",
 }
 
 
@@ -84,14 +85,16 @@ def explain(
         return f"the scenario left this limit out of the ERG (erg.{term}.enabled: false)"
     held = moves.held_for(float(reflex["t"]))
     if held is not None and held > horizon + 1e-9:
-        terminal = TERMINAL_OF_LIMIT.get(kind)
-        if terminal is not None and terminal not in erg.terminal:
+        terminal = TERMINAL_OF_LIMIT[kind]
+        if terminal not in erg.terminal:
             return (
                 f"beyond the prediction horizon: q_v had been held {held:.3f} s (horizon {horizon:.3f} s) and "
                 f"erg.terminal has no {terminal} set to hold the limit after it"
             )
-        after = f", despite the {terminal} terminal set" if terminal is not None else "; no terminal set holds torques"
-        return f"beyond the prediction horizon: q_v had been held {held:.3f} s (horizon {horizon:.3f} s){after}"
+        return (
+            f"beyond the prediction horizon: q_v had been held {held:.3f} s (horizon {horizon:.3f} s), despite the "
+            f"{terminal} terminal set"
+        )
     where = "within the prediction horizon that accepted q_v"
     if plant_effects:
         return f"{where}: the plant is not the model ({', '.join(plant_effects)})"

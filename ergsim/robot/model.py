@@ -145,6 +145,10 @@ class RobotData:
         """g(q) of eq. (1), Nm."""
         return np.array(pin.computeGeneralizedGravity(self.model, self.data, self._q(q)))
 
+    def gravity_derivative(self, q: np.ndarray) -> np.ndarray:
+        """∂g/∂q at ``q``, shape (n, n), Nm/rad."""
+        return np.array(pin.computeGeneralizedGravityDerivatives(self.model, self.data, self._q(q)))
+
     def nonlinear_effects(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """C(q, q̇) q̇ + g(q), Nm."""
         return np.array(pin.nonLinearEffects(self.model, self.data, self._q(q), checks.vector("dq", dq, self.nq)))

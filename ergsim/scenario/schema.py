@@ -284,7 +284,15 @@ class TerminalSpeedSpec(Spec):
     kappa: Positive = key("its DSM gain (it scales rad/s and m/s, as the joint speeds')", 70.0)
 
 
-TERMINAL_SETS = ("energy", "clearance", "joint_range", "speed")
+@spec
+class TerminalTorqueSpec(Spec):
+    """The torque terminal set: the joint torques after the horizon, bounded on the closed loop
+    linearised at q_v."""
+
+    kappa: Positive = key("its DSM gain (it scales Nm, as the torques')", 9.0)
+
+
+TERMINAL_SETS = ("energy", "clearance", "joint_range", "speed", "torque")
 
 
 def _terminal_sets(value: object) -> tuple[str, ...]:
@@ -323,12 +331,14 @@ class ErgSpec(Spec):
     )
     prediction: PredictionSpec | None = optional("the prediction", hint=" (e.g. {dt: 0.002, steps: 100})")
     terminal: TerminalSets = key(
-        "energy (E_term, eq. 41, if its term is enabled), clearance (Γ), joint_range (Γ_q), speed (linearised tail)",
+        "energy (E_term, eq. 41, if its term is enabled), clearance (Γ), joint_range (Γ_q), speed and torque"
+        " (linearised tail)",
         TERMINAL_SETS,
     )
     terminal_clearance: TerminalClearanceSpec = key("the clearance terminal set", {})
     terminal_joint_range: TerminalJointRangeSpec = key("the joint-range terminal set", {})
     terminal_speed: TerminalSpeedSpec = key("the speed terminal set", {})
+    terminal_torque: TerminalTorqueSpec = key("the torque terminal set", {})
     terminal_energy: TermSpec | None = _term("terminal energy, eq. (41)")
     torque: TermSpec | None = _term("joint torques, constraint (2)")
     joint_position: TermSpec | None = _term("joint range (3)")

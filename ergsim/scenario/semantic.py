@@ -42,6 +42,7 @@ RESERVED_NAMES = (
     "terminal_clearance",
     "terminal_joint_range",
     "terminal_speed",
+    "terminal_torque",
     *(kind.name for kind in KINDS.values() if kind.spec),
 )
 """Names an obstacle may not have: they name constraints or obstacle kinds in summary.json."""

@@ -192,6 +192,9 @@ NB_MODULE(_native, m) {
       .def_rw("dq_max", &TerminalSpeed::dq_max)
       .def_rw("linear_max", &TerminalSpeed::linear_max)
       .def_rw("angular_max", &TerminalSpeed::angular_max);
+  nb::class_<TerminalTorque>(m, "TerminalTorque")
+      .def(nb::init<Vec>(), "tau_max"_a)
+      .def_rw("tau_max", &TerminalTorque::tau_max);
   nb::class_<ObstacleTerm>(m, "ObstacleTerm").def(nb::init<int>(), "obstacle"_a).def_rw("obstacle", &ObstacleTerm::obstacle);
 
   // The governor's parameters, set by name (NativeGovernor).
@@ -238,10 +241,10 @@ NB_MODULE(_native, m) {
              k.steady_state_margins(q_v, out.data());
              return out;
            })
-      .def("tail_speed_bounds",
+      .def("tail_bounds",
            [](Kernel& k, const Vec& q_v, const Vec& q, const Vec& dq) {
-             Vec out(k.nq() + 2);
-             if (!k.tail_speed_bounds(q_v, q, dq, out.data())) out.setConstant(std::numeric_limits<double>::infinity());
+             Vec out(2 * k.nq() + 2);
+             if (!k.tail_bounds(q_v, q, dq, out.data())) out.setConstant(std::numeric_limits<double>::infinity());
              return out;
            })
       .def(

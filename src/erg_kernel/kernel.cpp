@@ -7,6 +7,7 @@
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
@@ -137,7 +138,7 @@ Kernel::Kernel(const KernelParameters& parameters) : parameters_(parameters) {
   svd_ = Eigen::JacobiSVD<Matrix3X>(3, n_, Eigen::ComputeThinU | Eigen::ComputeThinV);
   tail_.q_v = Vec::Zero(n_);
   tail_.jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, n_);
-  tail_bounds_ = Vec::Zero(n_ + 2);
+  tail_bounds_ = Vec::Zero(2 * n_ + 2);
   allocations_ = 1;
 }
 
@@ -198,6 +199,11 @@ void Kernel::add_constraint(const std::string& name, double kappa, bool dsm, con
                  },
                  [&](const TerminalSpeed& c) {
                    joints(c.dq_max, "dq_max");
+                   if (n_ > MAX_TAIL_JOINTS)
+                     throw std::invalid_argument(name + ": the linearised tail is compiled for at most 7 joints");
+                 },
+                 [&](const TerminalTorque& c) {
+                   joints(c.tau_max, "tau_max");
                    if (n_ > MAX_TAIL_JOINTS)
                      throw std::invalid_argument(name + ": the linearised tail is compiled for at most 7 joints");
                  },
@@ -380,8 +386,9 @@ double Kernel::gamma(const TerminalClearance& c, const Matrix3X& points) {
   return result;
 }
 
-// LinearisedTail.modes: the modes of A = [[0, I], [-M^-1 K_P, -M^-1 K_D]] at q_v, M = M(q_v), and
-// the speed outputs of each mode's velocity part; cached for the last q_v.
+// LinearisedTail.modes: the modes of A = [[0, I], [-M^-1 K_P, -M^-1 K_D]] at q_v, M = M(q_v), the
+// speed outputs of each mode's velocity part and its torque output C_tau w, C_tau = [G - K_P, -K_D]
+// with G = dg/dq at q_v, and |g(q_v)|; cached for the last q_v.
 bool Kernel::tail_modes(const Vec& q_v) {
   if (tail_.cached && tail_.q_v == q_v) return tail_.ok;
   TailWorkspace& t = tail_;
@@ -407,7 +414,10 @@ bool Kernel::tail_modes(const Vec& q_v) {
   pinocchio::computeJointJacobians(model_, config_data_, q_v);
   t.jacobian.setZero();
   pinocchio::getFrameJacobian(model_, config_data_, parameters_.ee_frame, pinocchio::LOCAL_WORLD_ALIGNED, t.jacobian);
-  t.outputs.resize(n + 2, 2 * n);
+  t.gravity_derivative.setZero(n, n);
+  pinocchio::computeGeneralizedGravityDerivatives(model_, config_data_, q_v, t.gravity_derivative);
+  t.gravity = pinocchio::computeGeneralizedGravity(model_, config_data_, q_v).cwiseAbs();
+  t.outputs.resize(2 * n + 2, 2 * n);
   for (int m = 0; m < 2 * n; ++m) {
     std::complex<double> linear[3] = {0.0, 0.0, 0.0}, angular[3] = {0.0, 0.0, 0.0};
     for (int j = 0; j < n; ++j) {
@@ -420,13 +430,18 @@ bool Kernel::tail_modes(const Vec& q_v) {
     }
     t.outputs(n, m) = std::sqrt(std::norm(linear[0]) + std::norm(linear[1]) + std::norm(linear[2]));
     t.outputs(n + 1, m) = std::sqrt(std::norm(angular[0]) + std::norm(angular[1]) + std::norm(angular[2]));
+    for (int j = 0; j < n; ++j) {  // (C_tau w)_j = ((G - K_P) w_q)_j - k_D,j w_dq,j
+      std::complex<double> torque = -parameters_.kp[j] * modes(j, m) - parameters_.kd[j] * modes(n + j, m);
+      for (int i = 0; i < n; ++i) torque += t.gravity_derivative(j, i) * modes(i, m);
+      t.outputs(n + 2 + j, m) = std::abs(torque);
+    }
   }
   t.ok = true;
   return true;
 }
 
-bool Kernel::tail_speed_bounds(const Vec& q_v, const Vec& q, const Vec& dq, double* out) {
-  // LinearisedTail.speed_bounds: sum_m |c_m| ||C w_m||, c = W^-1 [q - q_v, dq].
+bool Kernel::tail_bounds(const Vec& q_v, const Vec& q, const Vec& dq, double* out) {
+  // LinearisedTail.bounds: sum_m |c_m| ||C w_m||, c = W^-1 [q - q_v, dq], plus |g(q_v)| for the torques.
   if (n_ > MAX_TAIL_JOINTS) return false;
   if (!tail_modes(q_v)) return false;
   TailWorkspace& t = tail_;
@@ -438,9 +453,10 @@ bool Kernel::tail_speed_bounds(const Vec& q_v, const Vec& q, const Vec& dq, doub
   }
   t.coefficients = t.modes_lu.solve(t.state);
   bool finite = true;
-  for (int r = 0; r < n + 2; ++r) {
+  for (int r = 0; r < 2 * n + 2; ++r) {
     double bound = 0.0;
     for (int m = 0; m < 2 * n; ++m) bound += t.outputs(r, m) * std::abs(t.coefficients[m]);
+    if (r >= n + 2) bound += t.gravity[r - n - 2];
     out[r] = bound;
     finite = finite && std::isfinite(bound);
   }
@@ -477,6 +493,14 @@ bool Kernel::step_margin(const Constraint& c, const StepState& s, double& margin
                     c.parameters);
 }
 
+bool Kernel::current_tail_bounds(const TerminalState& s) {
+  if (!tail_bounds_current_) {
+    tail_bounds_ok_ = tail_bounds(s.q_v, s.q, s.dq, tail_bounds_.data());
+    tail_bounds_current_ = true;
+  }
+  return tail_bounds_ok_;
+}
+
 bool Kernel::terminal_margin(const Constraint& c, const TerminalState& s, double& margin) {
   return std::visit(overloaded{
                         [&](const TerminalEnergy& p) {  // E_term - V, eq. (41)
@@ -499,7 +523,7 @@ bool Kernel::terminal_margin(const Constraint& c, const TerminalState& s, double
                           return true;
                         },
                         [&](const TerminalSpeed& p) {  // the limits less the linearised tail's bounds
-                          if (!tail_speed_bounds(s.q_v, s.q, s.dq, tail_bounds_.data())) {
+                          if (!current_tail_bounds(s)) {
                             margin = -INF;
                             return true;
                           }
@@ -507,6 +531,15 @@ bool Kernel::terminal_margin(const Constraint& c, const TerminalState& s, double
                           for (int j = 0; j < n_; ++j) margin = std::min(margin, p.dq_max[j] - tail_bounds_[j]);
                           margin = std::min(margin, p.linear_max - tail_bounds_[n_]);
                           margin = std::min(margin, p.angular_max - tail_bounds_[n_ + 1]);
+                          return true;
+                        },
+                        [&](const TerminalTorque& p) {  // the torque limits less the tail's torque bounds
+                          if (!current_tail_bounds(s)) {
+                            margin = -INF;
+                            return true;
+                          }
+                          margin = INF;
+                          for (int j = 0; j < n_; ++j) margin = std::min(margin, p.tau_max[j] - tail_bounds_[n_ + 2 + j]);
                           return true;
                         },
                         [](const auto&) { return false; },
@@ -602,6 +635,7 @@ DsmResult Kernel::dsm(const Vec& q, const Vec& dq, const Vec& q_v, bool safeguar
   const double energy = kinetic + potential;
   if (trajectory != nullptr) trajectory->terminal_energy = energy;
   const TerminalState terminal{q_v, qk_, dqk_, energy};
+  tail_bounds_current_ = false;
   double lowest = INF;
   for (int d = 0; d < m; ++d) {
     const Constraint& constraint = constraints_[dsm_index_[d]];
@@ -643,6 +677,12 @@ double Kernel::steady_state_margin(const Constraint& c, Configuration& config) {
                         [&](const TerminalJointRange&) { return INF; },
                         [&](const TerminalSpeed& p) {
                           return std::min(p.dq_max.minCoeff(), std::min(p.linear_max, p.angular_max));
+                        },
+                        [&](const TerminalTorque& p) {  // at rest tau = g(q_v), as TorqueLimit's
+                          need_gravity(config);
+                          double margin = INF;
+                          for (int j = 0; j < n_; ++j) margin = std::min(margin, p.tau_max[j] - std::abs(config.gravity[j]));
+                          return margin;
                         },
                         [&](const ObstacleTerm& p) {
                           const Obstacle& o = obstacles_[p.obstacle];

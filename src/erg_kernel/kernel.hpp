@@ -116,11 +116,15 @@ struct TerminalSpeed {               // TerminalSpeedConstraint: the linearised 
   Vec dq_max;                        // rad/s
   double linear_max, angular_max;    // m/s, rad/s
 };
+struct TerminalTorque {  // TerminalTorqueConstraint: the linearised tail's torque bounds
+  Vec tau_max;           // Nm
+};
 struct ObstacleTerm {  // an obstacle kind's constraint, eqs. (38)-(40)
   int obstacle;        // index into the kernel's obstacles
 };
 using ConstraintParameters = std::variant<TorqueLimit, JointRange, JointSpeed, EESpeed, TerminalEnergy,
-                                          TerminalClearance, TerminalJointRange, TerminalSpeed, ObstacleTerm>;
+                                          TerminalClearance, TerminalJointRange, TerminalSpeed, TerminalTorque,
+                                          ObstacleTerm>;
 
 struct Constraint {
   std::string name;
@@ -175,15 +179,17 @@ struct TickTimes {
 
 // The closed loop linearised about q_v (ergsim.erg.constraints.terminal_limits.LinearisedTail),
 // in matrices of at most 2 x MAX_TAIL_JOINTS states: the modes of A, their LU factorisation and
-// the speed outputs of each mode, cached for the last q_v.
+// the speed and torque outputs of each mode, cached for the last q_v.
 constexpr int MAX_TAIL_JOINTS = 7;
 constexpr int MAX_TAIL_STATES = 2 * MAX_TAIL_JOINTS;
 using TailMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_STATES, MAX_TAIL_STATES>;
 using TailComplexMatrix =
     Eigen::Matrix<std::complex<double>, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_STATES, MAX_TAIL_STATES>;
 using TailComplexVector = Eigen::Matrix<std::complex<double>, Eigen::Dynamic, 1, 0, MAX_TAIL_STATES, 1>;
-using TailOutputs = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_JOINTS + 2, MAX_TAIL_STATES>;
+constexpr int MAX_TAIL_OUTPUTS = 2 * MAX_TAIL_JOINTS + 2;
+using TailOutputs = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_OUTPUTS, MAX_TAIL_STATES>;
 using JointMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MAX_TAIL_JOINTS, MAX_TAIL_JOINTS>;
+using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, MAX_TAIL_JOINTS, 1>;
 
 struct TailWorkspace {
   Vec q_v;             // the q_v the modes are for
@@ -194,7 +200,10 @@ struct TailWorkspace {
   TailMatrix a;
   Eigen::EigenSolver<TailMatrix> eigen;
   Eigen::PartialPivLU<TailComplexMatrix> modes_lu;
-  TailOutputs outputs;  // (n + 2) x 2n: |qdot_j|, ||J_v w||, ||J_w w|| of each mode's velocity part
+  // (2n + 2) x 2n: |qdot_j|, ||J_v w||, ||J_w w|| of each mode's velocity part, |(C_tau w)_j| of the mode
+  TailOutputs outputs;
+  JointMatrix gravity_derivative;  // dg/dq at q_v, Nm/rad
+  JointVector gravity;             // |g(q_v)|, Nm
   TailComplexVector state, coefficients;
   Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;
 };
@@ -226,9 +235,10 @@ class Kernel {
                 Trajectory* trajectory = nullptr);
   // The steady-state margins of the DSM constraints at q_v, in DSM order.
   void steady_state_margins(const Vec& q_v, double* out);
-  // The linearised tail's speed bounds (LinearisedTail.speed_bounds): n + 2 entries into `out`;
-  // false if the modes could not be computed.
-  bool tail_speed_bounds(const Vec& q_v, const Vec& q, const Vec& dq, double* out);
+  // The linearised tail's bounds (LinearisedTail.bounds): 2n + 2 entries into `out`, the speeds
+  // (n joints, then the end-effector's linear and angular) and the torques; false if the modes
+  // could not be computed.
+  bool tail_bounds(const Vec& q_v, const Vec& q, const Vec& dq, double* out);
   // One ERG tick (Governor.update): writes the new q_v, the terms, rho_att, rho_rep.
   struct TickResult {
     double delta, fraction;
@@ -275,6 +285,8 @@ class Kernel {
   bool step_margin(const Constraint& c, const StepState& s, double& margin);
   // A terminal kind's margin at the horizon's end; false for the others.
   bool terminal_margin(const Constraint& c, const TerminalState& s, double& margin);
+  // tail_bounds at the horizon's end, computed once per dsm() call; false if not finite.
+  bool current_tail_bounds(const TerminalState& s);
   double steady_state_margin(const Constraint& c, Configuration& config);
   double gamma(const TerminalClearance& c, const Matrix3X& points);
   bool tail_modes(const Vec& q_v);
@@ -311,6 +323,9 @@ class Kernel {
   Matrix3X interpolated_;
   Eigen::JacobiSVD<Matrix3X> svd_;
   TailWorkspace tail_;
+  // tail_bounds_ holds the bounds of the current horizon's end (tail_bounds_ok_ whether they are
+  // finite); the speed and torque sets share them within one dsm() call.
+  bool tail_bounds_current_ = false, tail_bounds_ok_ = false;
   long allocations_ = 0;
 };
 

@@ -15,7 +15,12 @@ import pytest
 
 from ergsim.erg import Governor
 from ergsim.erg import native as native_erg
-from ergsim.erg.constraints import TerminalClearanceConstraint, TerminalJointRangeConstraint, TerminalSpeedConstraint
+from ergsim.erg.constraints import (
+    TerminalClearanceConstraint,
+    TerminalJointRangeConstraint,
+    TerminalSpeedConstraint,
+    TerminalTorqueConstraint,
+)
 from ergsim.erg.constraints.terminal_limits import LinearisedTail
 from ergsim.erg.geometry import point_segment, segment_segment
 from ergsim.obstacles.box import BoxConstraint, segment_box
@@ -75,6 +80,7 @@ def _setup(
         constraints.append(
             TerminalSpeedConstraint(tail, limits.dq_max, limits.ee_linear_speed_max, limits.ee_angular_speed_max, 70.0)
         )
+        constraints.append(TerminalTorqueConstraint(tail, limits.tau_max, 9.0))
     constraints += obstacles if box else obstacles[:3]  # (Python's box margins are slow: half the setups)
     governor = Governor(robot, KP, KD, constraints, rate=rate, update=update, safeguard_dt=0.001, prediction_dt=0.002)
     return Setup(name, governor, native_erg.NativeGovernor(governor), obstacles)
@@ -256,8 +262,9 @@ def test_predictions_and_margins_agree(setups, limits) -> None:
 
 
 def test_the_linearised_tail_agrees(setups, limits) -> None:
-    """LinearisedTail.speed_bounds and the kernel's: the modes at q_v (numpy's eig and inverse
-    against Eigen's EigenSolver and LU) give the same bounds whatever their order and scaling."""
+    """LinearisedTail.bounds and the kernel's (the speeds and the torques): the modes at q_v
+    (numpy's eig and inverse against Eigen's EigenSolver and LU) give the same bounds whatever
+    their order and scaling."""
     rng = np.random.default_rng(31)
     for setup in setups[:2]:
         tail = LinearisedTail(setup.governor.robot, KP, KD)
@@ -265,7 +272,7 @@ def test_the_linearised_tail_agrees(setups, limits) -> None:
         for _ in range(40):
             q, dq, q_v, _ = _case(setup, rng, limits)
             q = q_v + rng.normal(size=7) * rng.choice([0.0, 0.01, 0.2])
-            close(kernel.tail_speed_bounds(q_v, q, dq), tail.speed_bounds(q_v, q, dq), f"{setup.name} tail bounds")
+            close(kernel.tail_bounds(q_v, q, dq), tail.bounds(q_v, q, dq), f"{setup.name} tail bounds")
 
 
 def test_a_diverging_prediction_gives_zero_delta(setups) -> None:

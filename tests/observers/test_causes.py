@@ -17,7 +17,7 @@ class Term:
 class Erg:
     """The fields of the scenario's erg section that explain() reads."""
 
-    def __init__(self, terminal=("energy", "clearance", "joint_range", "speed"), **disabled: bool) -> None:
+    def __init__(self, terminal=("energy", "clearance", "joint_range", "speed", "torque"), **disabled: bool) -> None:
         self.terminal = terminal
         for term in ("torque", "joint_position", "joint_velocity", "ee_velocity"):
             setattr(self, term, Term(term not in disabled))
@@ -54,7 +54,8 @@ def test_each_cause():
     assert "erg.terminal has no joint_range" in why(erg=Erg(terminal=("energy",)))
     assert "erg.terminal has no speed" in why("joint_velocity", erg=Erg(terminal=("energy",)))
     assert "despite the joint_range terminal set" in why()
-    assert "no terminal set holds torques" in why("torque")
+    assert "despite the torque terminal set" in why("torque")
+    assert "erg.terminal has no torque" in why("torque", erg=Erg(terminal=("energy",)))
     assert "on the ideal plant" in why(t=0.6)
     assert "the plant is not the model (friction, torque_interface)" in why(
         t=0.6, effects=("friction", "torque_interface")

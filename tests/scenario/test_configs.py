@@ -31,7 +31,7 @@ def test_a_scenario_without_include_runs_on_ergsims_default(tmp_path: Path) -> N
     paper = load_scenario(write(tmp_path, "paper.yaml", "include: paper\n" + TEN_LINES))
     explicit = load_scenario(write(tmp_path, "default.yaml", "include: default\n" + TEN_LINES))
     assert scenario.resolved == {**explicit.resolved} and scenario.resolved["robot"]["link_radii"] == "panda"
-    assert scenario.erg.terminal == ("energy", "clearance", "joint_range", "speed")
+    assert scenario.erg.terminal == ("energy", "clearance", "joint_range", "speed", "torque")
     assert paper.erg.terminal == ("energy",) and paper.resolved["robot"]["link_radii"] == "none"
     for other in (scenario, paper):  # the Panda of configs/panda.yaml under both
         assert list(other.robot.kp) == [120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0]

@@ -10,7 +10,11 @@ from ergsim.erg.constraints.joint_position import JointPositionConstraint
 from ergsim.erg.constraints.joint_velocity import JointVelocityConstraint
 from ergsim.erg.constraints.terminal_clearance import TerminalClearanceConstraint
 from ergsim.erg.constraints.terminal_energy import TerminalEnergyConstraint
-from ergsim.erg.constraints.terminal_limits import TerminalJointRangeConstraint, TerminalSpeedConstraint
+from ergsim.erg.constraints.terminal_limits import (
+    TerminalJointRangeConstraint,
+    TerminalSpeedConstraint,
+    TerminalTorqueConstraint,
+)
 from ergsim.erg.constraints.torque import TorqueConstraint
 
 __all__ = [
@@ -25,5 +29,6 @@ __all__ = [
     "TerminalEnergyConstraint",
     "TerminalJointRangeConstraint",
     "TerminalSpeedConstraint",
+    "TerminalTorqueConstraint",
     "TorqueConstraint",
 ]

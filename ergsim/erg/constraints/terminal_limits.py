@@ -41,8 +41,17 @@ this set bounds the speeds on the closed loop linearised at q_v instead:
 The DSM term is κ min(min_j (q̇_max,j − b_j), v_max − b_v, ω_max − b_ω), rad/s and m/s
 together, as eqs. (36)-(37) combine them.
 
+:class:`TerminalTorqueConstraint` — the torques (2), on the same linearised tail. After the
+horizon PD + g commands τ = K_P(q_v − q) − K_D q̇ + g(q), eq. (10); linearised about q_v,
+g(q) ≈ g(q_v) + G (q − q_v) with G = ∂g/∂q at q_v, so τ − g(q_v) = C_τ x with
+C_τ = [G − K_P, −K_D] is one more output of the modes, and
+|τ_j| ≤ |g_j(q_v)| + Σ_m |c_m| |(C_τ w_m)_j| = b_τ,j for every s ≥ 0. The DSM term is
+κ min_j (τ_max,j − b_τ,j), Nm, as eq. (34)'s. At rest b_τ = |g(q_v)|: its steady state is the
+torque constraint's.
+
 Assumptions: the ideal plant (the prediction's model is the plant's), exact gravity
-compensation, q_v constant after t + T, no torque saturation after T, and, for the speeds, that
+compensation, q_v constant after t + T, no torque saturation after T, and, for the speeds and
+the torques, that
 the motion after the horizon is close enough to its linearisation about q_v (the Coriolis
 terms and the change of M over the remaining motion are neglected): the limits campaign
 (``ergsim campaign --kind limits``) measures what that leaves; docs/terminal-limits.md
@@ -107,9 +116,9 @@ class LinearisedTail:
     """The closed loop (10) linearised about q_v, for bounding the motion after the horizon.
 
     Per applied reference q_v (the last one is cached: q_v is held for many ticks): the modes
-    W, Λ of A = [[0, I], [−M̄⁻¹K_P, −M̄⁻¹K_D]], M̄ = M(q_v), and the end-effector Jacobian at
-    q_v; :meth:`speed_bounds` then bounds every future joint and end-effector speed from a
-    state at the horizon's end.
+    W, Λ of A = [[0, I], [−M̄⁻¹K_P, −M̄⁻¹K_D]], M̄ = M(q_v), the end-effector Jacobian, g and
+    ∂g/∂q at q_v; :meth:`bounds` then bounds every future joint and end-effector speed and every
+    joint torque from a state at the horizon's end.
 
     Args:
         robot: the ERG's model.
@@ -122,19 +131,21 @@ class LinearisedTail:
         self.kp = checks.positive_vector("kp", kp, n)
         self.kd = checks.positive_vector("kd", kd, n)
         self._data = robot.create_data()
-        self._cache: tuple[bytes, tuple[np.ndarray, np.ndarray] | None] | None = None
+        self._cache: tuple[bytes, tuple[np.ndarray, np.ndarray, np.ndarray] | None] | None = None
 
-    def modes(self, q_v: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """(W⁻¹, the speed outputs of each mode) at ``q_v``: the inverse of the modes W (2n, 2n,
-        complex) and the (n + 2, 2n) magnitudes |q̇_j| (rows 0…n−1), ‖J_v ẇ‖ and ‖J_ω ẇ‖ of
-        each mode's velocity part ẇ (columns); None if the modes cannot be computed."""
+    def modes(self, q_v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """(W⁻¹, the outputs of each mode, |g(q_v)|) at ``q_v``: the inverse of the modes W (2n,
+        2n, complex), the (2n + 2, 2n) magnitudes |q̇_j| (rows 0…n−1), ‖J_v ẇ‖ and ‖J_ω ẇ‖ of
+        each mode's velocity part ẇ (rows n, n + 1) and |(C_τ w)_j| (rows n + 2…2n + 1) of each
+        mode w (columns), and the gravity torques' magnitudes (n, Nm); None if the modes cannot be
+        computed."""
         q_v = np.asarray(q_v, dtype=float)
         key = q_v.tobytes()
         if self._cache is None or self._cache[0] != key:
             self._cache = (key, self._modes(q_v))
         return self._cache[1]
 
-    def _modes(self, q_v: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    def _modes(self, q_v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         n = self.robot.nq
         try:
             mass = self._data.mass_matrix(q_v)
@@ -146,25 +157,38 @@ class LinearisedTail:
             inverse = np.linalg.inv(w)
         except np.linalg.LinAlgError:
             return None
-        velocity = w[n:]
+        position, velocity = w[:n], w[n:]
         jacobian = self._data.ee_jacobian(q_v)
-        outputs = np.empty((n + 2, 2 * n))
+        stiffness = self._data.gravity_derivative(q_v) - np.diag(self.kp)  # G − K_P
+        outputs = np.empty((2 * n + 2, 2 * n))
         outputs[:n] = np.abs(velocity)
         outputs[n] = np.linalg.norm(jacobian[:3] @ velocity, axis=0)
         outputs[n + 1] = np.linalg.norm(jacobian[3:] @ velocity, axis=0)
-        return inverse, outputs
+        outputs[n + 2 :] = np.abs(stiffness @ position - self.kd[:, None] * velocity)  # C_τ w
+        return inverse, outputs, np.abs(self._data.gravity(q_v))
 
-    def speed_bounds(self, q_v: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Bounds of |q̇_j| (n entries, rad/s), ‖ṗ_e‖ (m/s) and ‖ω_e‖ (rad/s) over the whole
-        linearised motion from the state (``q`` rad, ``dq`` rad/s) with ``q_v`` (rad) held:
-        Σ_m |c_m| ‖C w_m‖, c = W⁻¹ [q − q_v, q̇]; infinite where the modes cannot be computed."""
+    def bounds(self, q_v: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Bounds over the whole linearised motion from the state (``q`` rad, ``dq`` rad/s) with
+        ``q_v`` (rad) held, 2n + 2 entries: |q̇_j| (rad/s), ‖ṗ_e‖ (m/s), ‖ω_e‖ (rad/s), then
+        |τ_j| (Nm). Σ_m |c_m| ‖C w_m‖ with c = W⁻¹ [q − q_v, q̇], plus |g_j(q_v)| for the
+        torques; infinite where the modes cannot be computed."""
+        n = self.robot.nq
         modes = self.modes(q_v)
         if modes is None:
-            return np.full(self.robot.nq + 2, np.inf)
-        inverse, outputs = modes
+            return np.full(2 * n + 2, np.inf)
+        inverse, outputs, gravity = modes
         coefficients = np.abs(inverse @ np.concatenate([q - q_v, dq]))
         bounds = outputs @ coefficients
-        return bounds if np.all(np.isfinite(bounds)) else np.full(self.robot.nq + 2, np.inf)
+        bounds[n + 2 :] += gravity
+        return bounds if np.all(np.isfinite(bounds)) else np.full(2 * n + 2, np.inf)
+
+    def speed_bounds(self, q_v: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """The speeds' entries of :meth:`bounds`: |q̇_j| (n, rad/s), ‖ṗ_e‖ (m/s), ‖ω_e‖ (rad/s)."""
+        return self.bounds(q_v, q, dq)[: self.robot.nq + 2]
+
+    def torque_bounds(self, q_v: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """The torques' entries of :meth:`bounds`: |τ_j| (n, Nm)."""
+        return self.bounds(q_v, q, dq)[self.robot.nq + 2 :]
 
 
 class TerminalSpeedConstraint(Constraint):
@@ -222,3 +246,34 @@ class TerminalSpeedConstraint(Constraint):
     def steady_state_margin(self, config: Configuration) -> float:
         """At rest the tail is still: the margin is the smallest limit, always admissible."""
         return float(self._limits.min())
+
+
+class TerminalTorqueConstraint(Constraint):
+    """Every joint torque stays within its limit after the horizon, on the closed loop
+    linearised at q_v (module docstring): it extends the torque term (34) past the horizon.
+
+    Args:
+        tail: the linearised closed loop (the ERG's model and gains).
+        tau_max: torque limits, Nm (τ_min = −τ_max).
+        kappa: κ of its DSM term (as κ^τ of the torques, eq. 34).
+    """
+
+    kind = "terminal_torque"
+
+    def __init__(
+        self, tail: LinearisedTail, tau_max: np.ndarray, kappa: float, name: str = "terminal_torque", dsm: bool = True
+    ) -> None:
+        super().__init__(name, kappa, dsm)
+        self.tail = tail
+        self.tau_max = checks.positive_vector(f"{name}.tau_max", tau_max, tail.robot.nq)
+
+    def bounds(self, prediction: Prediction) -> np.ndarray:
+        """The bounds of :meth:`LinearisedTail.torque_bounds` from the horizon's end state, Nm."""
+        return self.tail.torque_bounds(prediction.q_v, prediction.q[-1], prediction.dq[-1])
+
+    def margin(self, prediction: Prediction) -> float:
+        return float((self.tau_max - self.bounds(prediction)).min())
+
+    def steady_state_margin(self, config: Configuration) -> float:
+        """At rest the tail is still and τ = g(q_v): the torque constraint's steady state."""
+        return float((self.tau_max - np.abs(config.gravity)).min())

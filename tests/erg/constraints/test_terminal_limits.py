@@ -1,5 +1,5 @@
-"""The terminal sets of the robot's own limits: Γ_q (joint range) and the linearised tail (speeds),
-checked against the closed loop itself on the real model."""
+"""The terminal sets of the robot's own limits: Γ_q (joint range) and the linearised tail (speeds
+and torques), checked against the closed loop itself on the real model."""
 
 import numpy as np
 import pytest
@@ -9,6 +9,7 @@ from ergsim.erg.constraints.terminal_limits import (
     LinearisedTail,
     TerminalJointRangeConstraint,
     TerminalSpeedConstraint,
+    TerminalTorqueConstraint,
     joint_range_gamma,
 )
 from ergsim.erg.prediction import Predictor
@@ -87,24 +88,29 @@ def closed_loop_matrix(data, q_v) -> np.ndarray:
 
 
 def linear_peaks(data, q_v, x0, seconds: float = 3.0, dt: float = 0.002) -> np.ndarray:
-    """The peaks of |q̇_j|, ‖ṗ_e‖ and ‖ω_e‖ of the closed loop linearised at q_v from x0 =
-    [q − q_v, q̇], by its exact transition matrix over ``seconds``."""
+    """The peaks of |q̇_j|, ‖ṗ_e‖, ‖ω_e‖ and |τ_j| of the closed loop linearised at q_v from x0 =
+    [q − q_v, q̇], by its exact transition matrix over ``seconds``; τ = g(q_v) + (G − K_P)(q − q_v)
+    − K_D q̇, the PD + g torque with g linearised (G = ∂g/∂q at q_v)."""
     n = 7
     step = expm(closed_loop_matrix(data, q_v) * dt)
     jacobian = data.ee_jacobian(q_v)
+    gravity, stiffness = data.gravity(q_v), data.gravity_derivative(q_v) - np.diag(KP)
     x = np.array(x0, dtype=float)
-    peak = np.zeros(n + 2)
+    peak = np.zeros(2 * n + 2)
     for _ in range(round(seconds / dt)):
         v = x[n:]
-        speeds = np.concatenate([np.abs(v), [np.linalg.norm(jacobian[:3] @ v), np.linalg.norm(jacobian[3:] @ v)]])
-        peak = np.maximum(peak, speeds)
+        torque = gravity + stiffness @ x[:n] - KD * v
+        outputs = np.concatenate(
+            [np.abs(v), [np.linalg.norm(jacobian[:3] @ v), np.linalg.norm(jacobian[3:] @ v)], np.abs(torque)]
+        )
+        peak = np.maximum(peak, outputs)
         x = step @ x
     return peak
 
 
 def test_the_tail_bounds_the_linearised_motion(robot, limits):
-    """Σ_m |c_m| ‖C w_m‖ bounds every speed of the linear closed loop at q_v (exact matrix
-    exponential, 3 s) from random states. From a state that excites the least damped mode pair
+    """Σ_m |c_m| ‖C w_m‖ bounds every speed and torque of the linear closed loop at q_v (exact
+    matrix exponential, 3 s) from random states. From a state that excites the least damped mode pair
     alone it is twice that mode's output amplitude, which the motion comes within its decay over
     half a period of: the bound is loose only by adding the modes' amplitudes up, as if their
     peaks came together."""
@@ -115,13 +121,15 @@ def test_the_tail_bounds_the_linearised_motion(robot, limits):
     for _ in range(8):
         q_v = rng.uniform(limits.q_min + 0.3, limits.q_max - 0.3)
         x0 = np.concatenate([rng.normal(size=n) * 0.1, rng.normal(size=n) * 0.5])
-        bounds = tail.speed_bounds(q_v, q_v + x0[:n], x0[n:])
+        bounds = tail.bounds(q_v, q_v + x0[:n], x0[n:])
         assert np.all(linear_peaks(data, q_v, x0) <= bounds * (1 + 1e-9))
+        at_rest = tail.torque_bounds(q_v, q_v, np.zeros(n))  # no motion: the gravity torques alone
+        np.testing.assert_allclose(at_rest, np.abs(data.gravity(q_v)), rtol=1e-12)
         eigenvalues, modes = np.linalg.eig(closed_loop_matrix(data, q_v))
         m = int(np.argmin(-eigenvalues.real / np.abs(eigenvalues)))  # the smallest damping ratio
         pair = 2.0 * np.real(modes[:, m]) * 0.2 / np.abs(modes[n:, m]).max()
         single = tail.speed_bounds(q_v, q_v + pair[:n], pair[n:])
-        peaks = linear_peaks(data, q_v, pair)
+        peaks = linear_peaks(data, q_v, pair)[: n + 2]
         ratio = -eigenvalues[m].real / abs(eigenvalues[m].imag)
         assert np.all(peaks <= single * (1 + 1e-9))
         assert peaks.max() >= np.exp(-np.pi * ratio) * single.max() * 0.999
@@ -162,3 +170,41 @@ def test_speed_margin_and_steady_state(robot, limits):
     limit = np.concatenate([limits.dq_max, [1.7, 2.5]])
     assert constraint.margin(moving) == pytest.approx((limit - bounds).min(), rel=1e-12)
     assert constraint.steady_state_margin(None) == min(limits.dq_max.min(), 1.7, 2.5)
+
+
+def test_the_tail_bounds_the_torques_after_the_horizon(robot, limits):
+    """On the nonlinear closed loop (the model, q_v held), from states a 200 ms prediction ends in:
+    the PD + g torque's departure from g(q_v) over the next 3 s stays within the linearised bound
+    plus 10 %, as the speeds' (measured: at most 0.89 of it on these draws)."""
+    tail = LinearisedTail(robot, KP, KD)
+    data = robot.create_data()
+    predictor = Predictor(robot, KP, KD, dt=0.001, steps=200)
+    rng = np.random.default_rng(73)
+    for _ in range(8):
+        q = rng.uniform(limits.q_min + 0.4, limits.q_max - 0.4)
+        q_v = q + rng.normal(size=7) * 0.3
+        end = predictor.predict(q, np.zeros(7), q_v)
+        gravity = data.gravity(q_v)
+        departure_bound = tail.torque_bounds(q_v, end.q[-1], end.dq[-1]) - np.abs(gravity)
+        after = closed_loop(robot, end.q[-1], end.dq[-1], q_v, 3.0)
+        torques = np.array(
+            [KP * (q_v - qk) - KD * dqk + data.gravity(qk) for qk, dqk in zip(after.q[::4], after.dq[::4], strict=True)]
+        )
+        departure = np.abs(torques - gravity).max(axis=0)
+        assert np.all(departure <= 1.1 * departure_bound + 1e-6), (departure / departure_bound).max()
+
+
+def test_torque_margin_and_steady_state(robot, limits):
+    tail = LinearisedTail(robot, KP, KD)
+    constraint = TerminalTorqueConstraint(tail, limits.tau_max, kappa=9.0)
+    q_v = np.array(Q0)
+    gravity = np.abs(robot.create_data().gravity(q_v))
+    at_rest = hand_built_prediction(q_v=q_v, q=np.tile(q_v, (6, 1)), dq=np.zeros((6, 7)))
+    assert constraint.margin(at_rest) == pytest.approx((limits.tau_max - gravity).min(), rel=1e-9)
+    moving = hand_built_prediction(q_v=q_v, q=np.tile(q_v + 0.2, (6, 1)), dq=np.ones((6, 7)))
+    bounds = tail.torque_bounds(q_v, q_v + 0.2, np.ones(7))
+    assert np.all(bounds > gravity)
+    assert constraint.margin(moving) == pytest.approx((limits.tau_max - bounds).min(), rel=1e-12)
+    assert constraint.steady_state_margin(robot.configuration(q_v)) == pytest.approx(
+        (limits.tau_max - gravity).min(), rel=1e-12
+    )
