@@ -6,8 +6,9 @@ changes. The runs are a sweep (:mod:`ergsim.sweep`): one case per (scenario, met
 ``<scenario>_<method>``, each keeping its log (``logs/<case>/<case>.mcap``), so that
 ``ergsim plot`` overlays the methods (compare draws each scenario's least clearance and
 end-effector speed, ``safety_comparison``, and its clearances itself). Random static scenes of
-the campaign (:mod:`ergsim.campaign`) can be added as one more group, whose table aggregates
-over its scenes.
+the campaign (:mod:`ergsim.campaign`) and random scenes of the limits campaign
+(:mod:`ergsim.limits_campaign`: no obstacle, references at and beyond the joint range, fast moves)
+can be added as two more groups, whose tables aggregate over their scenes.
 
 The table per scenario (:data:`COLUMNS`) comes from the summary's metrics (:mod:`ergsim.summary`)
 and the columns :func:`derive` adds over the scenario's static obstacles and people, and its
@@ -27,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from ergsim import limits_campaign
 from ergsim.bench import bench_scenario
 from ergsim.campaign import MODELS, TERMINAL_SETS, VIOLATION_TOLERANCE, generate
 from ergsim.keys import suggest
@@ -59,6 +61,8 @@ COLUMNS: tuple[tuple[str, str, float], ...] = (
 
 #: The bench's columns added to a row (:func:`bench_rows`): the layer's tick (ms) and rate (Hz).
 BENCH_COLUMNS = ("bench_tick_p50_ms", "bench_tick_p99_ms", "bench_rate_hz")
+#: The groups of random scenes (their tables aggregate over the scenes; no logs, no figures).
+RANDOM_GROUPS = ("campaign", "limits")
 
 
 def parse_methods(text: str) -> list[str]:
@@ -101,23 +105,44 @@ def campaign_cases(
     """The campaign's random static scenes (capsules, the default terminal sets), once per method,
     with the ``--set`` ``overrides`` (``rates.erg=100``) applied to each scene's document."""
 
-    assignments = [parse_override(text) for text in overrides]
     cases = []
     for scene_seed in range(seed, seed + scenes):
         scene = generate(scene_seed)
         for method in methods:
             document = scene.scenario(TERMINAL_SETS["default"], f"campaign_{scene_seed}", "capsules")
-            document["safety"] = {"method": method}
-            for path, value in assignments:
-                inner = document
-                for part in path[:-1]:
-                    inner = inner.setdefault(part, {})
-                inner[path[-1]] = value
             source = f"<campaign case {scene_seed}>"
-            scenario = scenario_from_document(document, source)
+            scenario = _random_scenario(document, method, overrides, source)
             assert MODELS["capsules"] == scenario.resolved["robot"]["link_radii"]
             cases.append(_case(start + len(cases), scenario, method, source, "campaign"))
     return cases
+
+
+def limits_cases(
+    scenes: int, seed: int, methods: Sequence[str], overrides: Sequence[str] = (), start: int = 0
+) -> list[Case]:
+    """The limits campaign's random scenes (ideal plant unless an override sets ``plant``; the ERG
+    with the default terminal sets), once per method, with the ``--set`` ``overrides``."""
+
+    cases = []
+    for scene_seed in range(seed, seed + scenes):
+        scene = limits_campaign.generate(scene_seed)
+        for method in methods:
+            document = scene.scenario(TERMINAL_SETS["default"], "ideal", f"limits_{scene_seed}")
+            source = f"<limits campaign case {scene_seed}>"
+            scenario = _random_scenario(document, method, overrides, source)
+            cases.append(_case(start + len(cases), scenario, method, source, "limits"))
+    return cases
+
+
+def _random_scenario(document: dict, method: str, overrides: Sequence[str], source: str) -> Any:
+    """A random scene's scenario with ``safety.method`` and the ``--set`` overrides applied."""
+    document["safety"] = {"method": method}
+    for path, value in (parse_override(text) for text in overrides):
+        inner = document
+        for part in path[:-1]:
+            inner = inner.setdefault(part, {})
+        inner[path[-1]] = value
+    return scenario_from_document(document, source)
 
 
 def derive(case: Case, row: dict[str, Any]) -> dict[str, Any]:
@@ -158,8 +183,8 @@ def bench_rows(
         key = (case.params["group"], scenario_name, method)
         if method == "none" or key not in by_key:
             continue
-        if case.params["group"] == "campaign":
-            chosen = scenes.setdefault(method, [])
+        if case.params["group"] in RANDOM_GROUPS:
+            chosen = scenes.setdefault(f"{case.params['group']}/{method}", [])
             if scenario_name not in chosen and len(chosen) >= campaign_scenes:
                 continue
             chosen.append(scenario_name)
@@ -255,13 +280,28 @@ def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
     return markdown_table(columns, lines)
 
 
+def limits_table(rows: Sequence[dict[str, Any]]) -> str:
+    """Per method over the limits campaign's scenes: the limits campaign's own columns
+    (:func:`ergsim.limits_campaign.table`: per limit the runs exceeding it beyond its tolerance
+    and the worst excess, the runs with reflexes, time to reach) and the bench's tick."""
+    lines = []
+    for row in limits_campaign.table(rows, by=("method",)):
+        mine = [r for r in rows if r["method"] == row["method"]]
+        p50 = [r["bench_tick_p50_ms"] for r in mine if r.get("bench_tick_p50_ms") is not None]
+        rates = [r["bench_rate_hz"] for r in mine if r.get("bench_rate_hz") is not None]
+        bench = _bench_cell(float(np.median(p50)) if p50 else None, rates[0] if len(set(rates)) == 1 else None)
+        lines.append([row["method"], *limits_campaign.limit_cells(row), bench])
+    return markdown_table(["method", *limits_campaign.LIMIT_HEADERS, "tick p50, bench (ms @ rate)"], lines)
+
+
 def tables(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str]]:
     """(group, markdown table) per scenario group, in the rows' order: a table per scenario
-    and one aggregated over the campaign's scenes."""
+    and one aggregated over each group of random scenes."""
     out = []
     for group in dict.fromkeys(row["group"] for row in rows):
         mine = [row for row in rows if row["group"] == group]
-        out.append((group, campaign_table(mine) if group == "campaign" else scenario_table(mine)))
+        table = {"campaign": campaign_table, "limits": limits_table}.get(group, scenario_table)
+        out.append((group, table(mine)))
     return out
 
 
@@ -273,7 +313,7 @@ def overlay_figures(directory: Path, rows: Sequence[dict[str, Any]], dpi: int | 
     from ergsim.plot import plot_logs
 
     written: list[Path] = []
-    for group in dict.fromkeys(row["group"] for row in rows if row["group"] != "campaign"):
+    for group in dict.fromkeys(row["group"] for row in rows if row["group"] not in RANDOM_GROUPS):
         logs = [
             directory / "logs" / f"{row['scenario']}_{row['method']}" / f"{row['scenario']}_{row['method']}.mcap"
             for row in rows
@@ -287,16 +327,23 @@ def overlay_figures(directory: Path, rows: Sequence[dict[str, Any]], dpi: int | 
 
 
 def groups(
-    paths: Sequence[Path], methods: Sequence[str], overrides: Sequence[str], scenes: int, seed: int
+    paths: Sequence[Path],
+    methods: Sequence[str],
+    overrides: Sequence[str],
+    scenes: int,
+    seed: int,
+    limit_scenes: int = 0,
 ) -> list[tuple[str, list[Case], str]]:
     """The comparison's sweeps, each validated (ScenarioError: every problem): (name, cases,
-    logs kept) for the scenario files (``compare``, every log) and the random scenes
-    (``campaign``, no log)."""
+    logs kept) for the scenario files (``compare``, every log), the random static scenes
+    (``campaign``, no log) and the random limits scenes (``limits``, no log), both from ``seed``."""
     found = []
     if paths:
         found.append(("compare", scenario_cases(paths, methods, overrides), "all"))
     if scenes:
         found.append(("campaign", campaign_cases(scenes, seed, methods, overrides), "none"))
+    if limit_scenes:
+        found.append(("limits", limits_cases(limit_scenes, seed, methods, overrides), "none"))
     return found
 
 

@@ -257,19 +257,19 @@ def failures(results: Sequence[dict]) -> list[str]:
     return messages
 
 
-def table(results: Sequence[dict]) -> list[dict]:
-    """Per plant and terminal set: runs, and per limit the runs exceeding it beyond its
-    tolerance and the worst excess; runs with reflexes; time to reach."""
+def table(results: Sequence[dict], by: Sequence[str] = ("plant", "terminal")) -> list[dict]:
+    """Per group of ``by``'s columns (plant and terminal set; ``ergsim compare``: the method): runs,
+    and per limit the runs exceeding it beyond its tolerance and the worst excess; runs with
+    reflexes; time to reach."""
     rows = []
-    groups = dict.fromkeys((r["plant"], r["terminal"]) for r in results)
-    for plant, terminal in groups:
-        every = [r for r in results if r["plant"] == plant and r["terminal"] == terminal]
+    for key in dict.fromkeys(tuple(r[column] for column in by) for r in results):
+        every = [r for r in results if tuple(r[column] for column in by) == key]
         runs = [r for r in every if r.get("status") == "completed" or r.get("status") == "halted_by_reflex"]
         reached = [r["time_to_reach_s"] for r in runs if r.get("time_to_reach_s") is not None]
-        row = {
-            "plant": plant,
-            "terminal": terminal,
-            "sets": "+".join(TERMINAL_SETS[terminal]),
+        row: dict = dict(zip(by, key, strict=True))
+        if "terminal" in row:
+            row["sets"] = "+".join(TERMINAL_SETS[row["terminal"]])
+        row |= {
             "runs": len(runs),
             "failed": sum(r.get("status") not in ("completed", "halted_by_reflex") for r in every),
             "reflex_runs": sum(bool(r.get("reflex_count")) for r in runs),
@@ -302,30 +302,36 @@ def manifest(scenes: int, seed: int, includes: Sequence[str], overrides: Sequenc
     }
 
 
+#: The headers of :func:`limit_cells`, after a table's group columns.
+LIMIT_HEADERS = (
+    "runs",
+    *(f"{name} > {tolerance:g} (runs, worst {LIMIT_UNITS[name]})" for name, tolerance in LIMIT_TOLERANCES.items()),
+    "runs with reflexes (reflexes)",
+    "reached",
+    "time to reach, median / p90 (s)",
+    "failed",
+)
+
+
+def limit_cells(row: dict) -> tuple:
+    """The cells of one :func:`table` row under :data:`LIMIT_HEADERS`."""
+    return (
+        row["runs"],
+        *(f"{row[f'{name}_runs']} ({row[f'{name}_worst']:.4g})" for name in LIMIT_TOLERANCES),
+        f"{row['reflex_runs']} ({row['reflexes']})",
+        row["reached"],
+        f"{row['median_time_to_reach_s']:.2f} / {row['p90_time_to_reach_s']:.2f}",
+        row["failed"],
+    )
+
+
 def markdown(
     rows: list[dict], scenes: int, seed: int, results: Sequence[dict], terminals: Sequence[str], plants: Sequence[str]
 ) -> str:
     """The limits campaign's ``table.md``: :func:`table`'s rows, then, with both terminal sets,
     the paired time cost per plant."""
-    names = list(LIMIT_TOLERANCES)
-    columns = [
-        "plant", "terminal set", "runs",
-        *(f"{name} > {LIMIT_TOLERANCES[name]:g} (runs, worst {LIMIT_UNITS[name]})" for name in names),
-        "runs with reflexes (reflexes)", "reached", "time to reach, median / p90 (s)", "failed",
-    ]  # fmt: skip
-    cells = [
-        (
-            row["plant"],
-            row["sets"],
-            row["runs"],
-            *(f"{row[f'{name}_runs']} ({row[f'{name}_worst']:.4g})" for name in names),
-            f"{row['reflex_runs']} ({row['reflexes']})",
-            row["reached"],
-            f"{row['median_time_to_reach_s']:.2f} / {row['p90_time_to_reach_s']:.2f}",
-            row["failed"],
-        )
-        for row in rows
-    ]
+    columns = ["plant", "terminal set", *LIMIT_HEADERS]
+    cells = [(row["plant"], row["sets"], *limit_cells(row)) for row in rows]
     lines = [f"Limits campaign: {scenes} scenes from seed {seed}.", "", *markdown_lines(columns, cells)]
     if len(terminals) == 2:
         for plant in plants:

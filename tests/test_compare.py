@@ -108,3 +108,21 @@ def test_method_none_is_erg_disabled(tmp_path):
     for key in TIMING:
         first.pop(key), second.pop(key)
     assert first == second
+
+
+def test_compare_runs_the_limits_campaigns_scenes_per_method(tmp_path):
+    """--limits: the limits campaign's scene 1 (a reference beyond a joint's range) per method, in
+    one table with the limits campaign's columns; the raw reference passes the range, the ERG
+    does not."""
+    out = tmp_path / "out"
+    result = invoke("compare", "--limits", "1", "--seed", "1", "--methods", "erg,none", "--no-bench", "-o", out, "-q")
+    assert result.exit_code == 0, result.output
+    table = (out / "table.md").read_text()
+    section = table.split("## limits\n")[1]
+    assert "| method | runs | torque > 0.001 (runs, worst Nm) | joint_position > 0.0001 (runs, worst rad) |" in section
+    lines = {line.split(" | ")[0].strip("| "): line.split(" | ") for line in section.splitlines() if line[:3] == "| e"}
+    lines |= {line.split(" | ")[0].strip("| "): line.split(" | ") for line in section.splitlines() if line[:3] == "| n"}
+    assert lines["erg"][1] == "1" and lines["erg"][3] == "0 (0)" and lines["erg"][7] == "0 (0)"
+    assert lines["none"][3].startswith("1 (") and not lines["none"][7].startswith("0 ")
+    rows = [json.loads(line) for line in (out / "limits" / "rows.jsonl").read_text().splitlines()]
+    assert sorted((r["scenario"], r["method"]) for r in rows) == [("limits_1", "erg"), ("limits_1", "none")]

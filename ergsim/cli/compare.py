@@ -30,6 +30,11 @@ from ergsim.sweep.runner import RunOptions
     help="Override a key of every scenario and random scene (repeatable).",
 )  # fmt: skip
 @click.option("--campaign", "scenes", type=click.IntRange(min=0), default=0, help="Add N random static scenes.")
+@click.option(
+    "--limits", "limit_scenes", type=click.IntRange(min=0), default=0,
+    help="Add N random limits scenes (ergsim campaign --kind limits's: no obstacle, references at and beyond the "
+    "joint range, fast moves with payloads).",
+)  # fmt: skip
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the first scene.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=1, show_default=True, help="Runs at once.")
 @click.option(
@@ -56,6 +61,7 @@ def command(
     methods: str,
     overrides: tuple[str, ...],
     scenes: int,
+    limit_scenes: int,
     seed: int,
     jobs: int,
     output: Path,
@@ -79,22 +85,23 @@ def command(
     Examples:
       ergsim compare scenarios/exp3_wall_with_dsm.yaml scenarios/exp5_human_static_reference.yaml -j 2
       ergsim compare --campaign 20 --methods erg,ssm,cbf --set rates.erg=100 -o outputs/compare-campaign
+      ergsim compare --limits 100 -j 2 --no-bench --set plant.preset=panda_identified -o outputs/compare-limits
       ergsim plot outputs/compare/logs/exp3_wall_with_dsm_*/*.mcap --figure safety_comparison
     """
     try:
         chosen = compare.parse_methods(methods)
     except ValueError as error:
         fail(f"--methods: {error}")
-    if not scenarios and not scenes:
-        fail("give scenario files or --campaign N")
+    if not scenarios and not scenes and not limit_scenes:
+        fail("give scenario files, --campaign N or --limits N")
     try:
-        groups = compare.groups(list(scenarios), chosen, overrides, scenes, seed)
+        groups = compare.groups(list(scenarios), chosen, overrides, scenes, seed, limit_scenes)
     except ScenarioError as error:
         bad_input(error)
     load_at_start = load_average()
     rows: list[dict[str, Any]] = []
     for name, cases, logs in groups:
-        directory = output if name == "compare" else output / "campaign"
+        directory = output if name == "compare" else output / name
         sweep_runs.prepare(directory, name, resume, force)
         manifest = {"name": name, "ergsim": ergsim.__version__, "axes": ["scenario", "method"], "methods": chosen}
         options = RunOptions(logs=logs, version=ergsim.__version__)
@@ -115,7 +122,9 @@ def command(
     (output / "table.md").write_text(text, encoding="utf-8")
     click.echo(text)
     if scenarios:
-        for path in compare.overlay_figures(output, [r for r in rows if r["group"] != "campaign"], dpi=80):
+        for path in compare.overlay_figures(
+            output, [r for r in rows if r["group"] not in compare.RANDOM_GROUPS], dpi=80
+        ):
             click.echo(str(path), err=True)
     failed = [row for row in rows if row.get("status") in ("failed", "timed_out")]
     click.echo(f"{len(rows)} run(s) in {output}; {len(failed)} failed or timed out", err=True)
