@@ -25,7 +25,8 @@ delay and 100 Hz filter — makes PD + g itself unstable, which no reference gov
 libfranka's joint impedance example, K_P = 600 Nm/rad, pairs it with K_D = 50 Nm s/rad.)
 
 Each case runs with each terminal set compared (``paper``: ``[energy]``; ``default``: ergsim's
-set, which adds the joint-range and speed terminal sets, :mod:`ergsim.erg.constraints.terminal_limits`),
+set, which adds the joint-range, speed and torque terminal sets,
+:mod:`ergsim.erg.constraints.terminal_limits`),
 on a plant (``ideal``, or ``panda_identified`` with the documented tightening). Per run: every
 limit's largest excess on the true state (:data:`LIMIT_TOLERANCES` decides what counts), the
 reflexes, and the time to reach the reference.
