@@ -42,9 +42,15 @@ def config_names() -> list[str]:
     return sorted(path.stem for path in CONFIGS.glob("*.yaml"))
 
 
+def is_config_name(name: str) -> bool:
+    """Whether ``name`` reads as a shipped configuration's name (a bare stem such as ``paper``),
+    not as a path."""
+    return not ("/" in name or os.sep in name or name.endswith((".yaml", ".yml")))
+
+
 def named_config(name: str) -> Path | None:
     """The shipped configuration ``name`` names (a bare stem such as ``paper``), else None (a path)."""
-    if "/" in name or os.sep in name or name.endswith((".yaml", ".yml")):
+    if not is_config_name(name):
         return None
     path = CONFIGS / f"{name}.yaml"
     return path if path.is_file() else None

@@ -380,7 +380,7 @@ def _read_include(
     shipped = files.named_config(name) if not target.exists() else None
     if shipped is not None:
         target, display = shipped, f"ergsim/configs/{shipped.name}"
-    elif not target.exists() and "/" not in name and not name.endswith((".yaml", ".yml")):
+    elif not target.exists() and files.is_config_name(name):
         names = files.config_names()
         message = f"no file {excerpt(name)} here and no shipped configuration of that name{suggest(name, names)}"
         problems.hard.append(Problem(*where, message))
