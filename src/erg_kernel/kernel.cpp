@@ -175,6 +175,10 @@ void Kernel::add_constraint(const std::string& name, double kappa, bool dsm, con
   const auto known_obstacle = [&](int i) {
     if (i < 0 || i >= int(obstacles_.size())) throw std::invalid_argument(name + ": unknown obstacle");
   };
+  const auto tail_fits = [&]() {  // the linearised tail's matrices are of bounded size
+    if (n_ > MAX_TAIL_JOINTS)
+      throw std::invalid_argument(name + ": the linearised tail is compiled for at most 7 joints");
+  };
   std::visit(overloaded{
                  [&](const TorqueLimit& c) { joints(c.tau_max, "tau_max"); },
                  [&](const JointRange& c) {
@@ -199,13 +203,11 @@ void Kernel::add_constraint(const std::string& name, double kappa, bool dsm, con
                  },
                  [&](const TerminalSpeed& c) {
                    joints(c.dq_max, "dq_max");
-                   if (n_ > MAX_TAIL_JOINTS)
-                     throw std::invalid_argument(name + ": the linearised tail is compiled for at most 7 joints");
+                   tail_fits();
                  },
                  [&](const TerminalTorque& c) {
                    joints(c.tau_max, "tau_max");
-                   if (n_ > MAX_TAIL_JOINTS)
-                     throw std::invalid_argument(name + ": the linearised tail is compiled for at most 7 joints");
+                   tail_fits();
                  },
                  [&](const ObstacleTerm& c) { known_obstacle(c.obstacle); },
              },
@@ -416,7 +418,7 @@ bool Kernel::tail_modes(const Vec& q_v) {
   pinocchio::getFrameJacobian(model_, config_data_, parameters_.ee_frame, pinocchio::LOCAL_WORLD_ALIGNED, t.jacobian);
   t.gravity_derivative.setZero(n, n);
   pinocchio::computeGeneralizedGravityDerivatives(model_, config_data_, q_v, t.gravity_derivative);
-  t.gravity = pinocchio::computeGeneralizedGravity(model_, config_data_, q_v).cwiseAbs();
+  t.gravity = config_data_.g.cwiseAbs();  // the derivatives' pass leaves g(q_v) in data.g
   t.outputs.resize(2 * n + 2, 2 * n);
   for (int m = 0; m < 2 * n; ++m) {
     std::complex<double> linear[3] = {0.0, 0.0, 0.0}, angular[3] = {0.0, 0.0, 0.0};
@@ -662,13 +664,14 @@ Trajectory Kernel::make_trajectory(bool safeguard) const {
 // --- steady state and the governor's update (Governor.update, _full_step, _safeguard) ------------
 
 double Kernel::steady_state_margin(const Constraint& c, Configuration& config) {
+  const auto at_rest_torque = [&](const Vec& tau_max) {  // at rest the controller commands tau = g(q_v)
+    need_gravity(config);
+    double margin = INF;
+    for (int j = 0; j < n_; ++j) margin = std::min(margin, tau_max[j] - std::abs(config.gravity[j]));
+    return margin;
+  };
   return std::visit(overloaded{
-                        [&](const TorqueLimit& p) {
-                          need_gravity(config);
-                          double margin = INF;
-                          for (int j = 0; j < n_; ++j) margin = std::min(margin, p.tau_max[j] - std::abs(config.gravity[j]));
-                          return margin;
-                        },
+                        [&](const TorqueLimit& p) { return at_rest_torque(p.tau_max); },
                         [&](const JointRange& p) { return range_margin(config.q, p.q_min, p.q_max) - p.delta; },
                         [&](const JointSpeed& p) { return p.dq_max.minCoeff(); },
                         [&](const EESpeed& p) { return std::min(p.linear_max, p.angular_max); },
@@ -678,12 +681,7 @@ double Kernel::steady_state_margin(const Constraint& c, Configuration& config) {
                         [&](const TerminalSpeed& p) {
                           return std::min(p.dq_max.minCoeff(), std::min(p.linear_max, p.angular_max));
                         },
-                        [&](const TerminalTorque& p) {  // at rest tau = g(q_v), as TorqueLimit's
-                          need_gravity(config);
-                          double margin = INF;
-                          for (int j = 0; j < n_; ++j) margin = std::min(margin, p.tau_max[j] - std::abs(config.gravity[j]));
-                          return margin;
-                        },
+                        [&](const TerminalTorque& p) { return at_rest_torque(p.tau_max); },
                         [&](const ObstacleTerm& p) {
                           const Obstacle& o = obstacles_[p.obstacle];
                           return obstacle_clearance(o, config.points, scratch_.data()) - o.delta;

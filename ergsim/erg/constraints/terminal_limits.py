@@ -132,6 +132,8 @@ class LinearisedTail:
         self.kd = checks.positive_vector("kd", kd, n)
         self._data = robot.create_data()
         self._cache: tuple[bytes, tuple[np.ndarray, np.ndarray, np.ndarray] | None] | None = None
+        # The bounds of the last state asked (the speed and torque sets ask for the same one).
+        self._last_bounds: tuple[bytes, np.ndarray] | None = None
 
     def modes(self, q_v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """(W⁻¹, the outputs of each mode, |g(q_v)|) at ``q_v``: the inverse of the modes W (2n,
@@ -172,6 +174,12 @@ class LinearisedTail:
         ``q_v`` (rad) held, 2n + 2 entries: |q̇_j| (rad/s), ‖ṗ_e‖ (m/s), ‖ω_e‖ (rad/s), then
         |τ_j| (Nm). Σ_m |c_m| ‖C w_m‖ with c = W⁻¹ [q − q_v, q̇], plus |g_j(q_v)| for the
         torques; infinite where the modes cannot be computed."""
+        key = b"".join(np.asarray(v, dtype=float).tobytes() for v in (q_v, q, dq))
+        if self._last_bounds is None or self._last_bounds[0] != key:
+            self._last_bounds = (key, self._bounds(q_v, q, dq))
+        return self._last_bounds[1].copy()
+
+    def _bounds(self, q_v: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         n = self.robot.nq
         modes = self.modes(q_v)
         if modes is None:

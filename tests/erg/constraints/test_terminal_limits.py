@@ -137,8 +137,9 @@ def test_the_tail_bounds_the_linearised_motion(robot, limits):
 
 def test_the_tail_bounds_the_closed_loop_after_the_horizon(robot, limits):
     """On the nonlinear closed loop (the model, q_v held), from states a 200 ms prediction ends
-    in: the speeds of the next 3 s stay within the linearised bound plus 10 % (the linearisation's
-    share, measured in docs/terminal-limits.md)."""
+    in: the speeds of the next 3 s, and the PD + g torque's departure from g(q_v), stay within
+    their linearised bounds plus 10 % (the linearisation's share, measured in
+    docs/terminal-limits.md; the torques' at most 0.89 of it on these draws)."""
     tail = LinearisedTail(robot, KP, KD)
     data = robot.create_data()
     predictor = Predictor(robot, KP, KD, dt=0.001, steps=200)
@@ -148,6 +149,8 @@ def test_the_tail_bounds_the_closed_loop_after_the_horizon(robot, limits):
         q_v = q + rng.normal(size=7) * 0.3
         end = predictor.predict(q, np.zeros(7), q_v)
         bounds = tail.speed_bounds(q_v, end.q[-1], end.dq[-1])
+        gravity = data.gravity(q_v)
+        departure_bound = tail.torque_bounds(q_v, end.q[-1], end.dq[-1]) - np.abs(gravity)
         after = closed_loop(robot, end.q[-1], end.dq[-1], q_v, 3.0)
         twists = np.array([data.ee_twist(qk, dqk) for qk, dqk in zip(after.q[::10], after.dq[::10], strict=True)])
         peak = np.concatenate(
@@ -157,6 +160,11 @@ def test_the_tail_bounds_the_closed_loop_after_the_horizon(robot, limits):
             ]
         )
         assert np.all(peak <= 1.1 * bounds + 1e-6), (peak / bounds).max()
+        torques = np.array(
+            [KP * (q_v - qk) - KD * dqk + data.gravity(qk) for qk, dqk in zip(after.q[::4], after.dq[::4], strict=True)]
+        )
+        departure = np.abs(torques - gravity).max(axis=0)
+        assert np.all(departure <= 1.1 * departure_bound + 1e-6), (departure / departure_bound).max()
 
 
 def test_speed_margin_and_steady_state(robot, limits):
@@ -170,28 +178,6 @@ def test_speed_margin_and_steady_state(robot, limits):
     limit = np.concatenate([limits.dq_max, [1.7, 2.5]])
     assert constraint.margin(moving) == pytest.approx((limit - bounds).min(), rel=1e-12)
     assert constraint.steady_state_margin(None) == min(limits.dq_max.min(), 1.7, 2.5)
-
-
-def test_the_tail_bounds_the_torques_after_the_horizon(robot, limits):
-    """On the nonlinear closed loop (the model, q_v held), from states a 200 ms prediction ends in:
-    the PD + g torque's departure from g(q_v) over the next 3 s stays within the linearised bound
-    plus 10 %, as the speeds' (measured: at most 0.89 of it on these draws)."""
-    tail = LinearisedTail(robot, KP, KD)
-    data = robot.create_data()
-    predictor = Predictor(robot, KP, KD, dt=0.001, steps=200)
-    rng = np.random.default_rng(73)
-    for _ in range(8):
-        q = rng.uniform(limits.q_min + 0.4, limits.q_max - 0.4)
-        q_v = q + rng.normal(size=7) * 0.3
-        end = predictor.predict(q, np.zeros(7), q_v)
-        gravity = data.gravity(q_v)
-        departure_bound = tail.torque_bounds(q_v, end.q[-1], end.dq[-1]) - np.abs(gravity)
-        after = closed_loop(robot, end.q[-1], end.dq[-1], q_v, 3.0)
-        torques = np.array(
-            [KP * (q_v - qk) - KD * dqk + data.gravity(qk) for qk, dqk in zip(after.q[::4], after.dq[::4], strict=True)]
-        )
-        departure = np.abs(torques - gravity).max(axis=0)
-        assert np.all(departure <= 1.1 * departure_bound + 1e-6), (departure / departure_bound).max()
 
 
 def test_torque_margin_and_steady_state(robot, limits):
