@@ -112,6 +112,13 @@ def encoding_costs(repeats: int = 20_000) -> Costs:
             perceived_names=OBSTACLES,
         )
         costs.protobuf["joint_state"] = _median_us(lambda i: log.joint_state(i * 1e-3, q, dq, tau, tau), repeats)
+
+        def queued_block(i: int) -> None:  # ten 1 kHz ticks and the block written at the ERG tick
+            for k in range(10):
+                log.queue_joint_state((10 * i + k) * 1e-3 + 100.0, q, dq, tau, tau)
+            log.write_queued()
+
+        costs.protobuf["joint_state_queued"] = _median_us(queued_block, max(1, repeats // 10)) / 10
         costs.protobuf["erg_state"] = _median_us(
             lambda i: log.erg_state(i * 1e-2, q, q, 0.5, terms, dq, dq, compute, 1.0, 3), erg_repeats
         )
@@ -190,7 +197,17 @@ class RunCosts:
 class _TimedLog:
     """A RunLog whose writes are timed, by method."""
 
-    METHODS = ("joint_state", "erg_state", "clearance", "event", "scene", "robot", "body", "transforms")
+    METHODS = (
+        "queue_joint_state",
+        "joint_state",
+        "erg_state",
+        "clearance",
+        "event",
+        "scene",
+        "robot",
+        "body",
+        "transforms",
+    )
 
     def __init__(self, log) -> None:
         self.log = log
@@ -242,4 +259,4 @@ def run_costs(scenario, duration: float, repeats: int = 2000) -> RunCosts:
         "tf": _median_us(lambda i: transforms(0.0, names, sampler._placements(q0)), repeats),
         "scene": _median_us(lambda i: scene_update(0.0, points, episode.true_obstacles), max(1, repeats // 10)),
     }
-    return RunCosts(scenario.name, calls, calls["joint_state"].size, build, sim_time)
+    return RunCosts(scenario.name, calls, calls["queue_joint_state"].size, build, sim_time)

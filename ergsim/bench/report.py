@@ -280,7 +280,13 @@ def log_costs(report: Report, scenarios: Sequence[Scenario], duration: float) ->
     report.say("log writing, median µs per message (Exp. 6's shapes); older = JSON + Python mcap writer")
     report.say(f"{'channel':<26}{'this format':>12}{'older':>10}{'older/this':>12}")
     report.table("channel", "this format (µs)", "older JSON (µs)", "older / this")
-    rates = {"joint_state": "1 kHz", "erg_state": "ERG", "clearance": "ERG", "tf": "ERG, 10 frames"}
+    rates = {
+        "joint_state": "1 kHz",
+        "joint_state_queued": "1 kHz, blocks of 10",
+        "erg_state": "ERG",
+        "clearance": "ERG",
+        "tf": "ERG, 10 frames",
+    }
     for name, value in costs.protobuf.items():
         old = costs.json.get(name)
         label = f"{name} ({rates[name]})"
@@ -290,8 +296,8 @@ def log_costs(report: Report, scenarios: Sequence[Scenario], duration: float) ->
     for scenario in scenarios:
         run = run_costs(scenario, duration)
         medians = {
-            "joint state (1 kHz)": run.median("joint_state"),
-            "ERG state": run.median("erg_state"),
+            "joint state queued (1 kHz)": run.median("queue_joint_state"),
+            "ERG state, with the queued joint states": run.median("erg_state"),
             "clearance": run.median("clearance"),
             "/tf (ERG rate)": run.median("transforms"),
             "/scene (20 Hz)": run.median("scene"),

@@ -17,9 +17,11 @@ from __future__ import annotations
 
 import struct
 import tempfile
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from google.protobuf.descriptor import Descriptor, FieldDescriptor
 
@@ -100,11 +102,12 @@ class PackedDoubles:
         fields: the names of the fields written, in order.
         heads: each written field's tag (and byte length) bytes.
         struct: packs heads and values, in order.
+        counts: each written field's number of doubles.
     """
 
     def __init__(self, descriptor: Descriptor, lengths: dict[str, int]) -> None:
         fmt = ["<"]
-        fields, heads = [], []
+        fields, heads, counts = [], [], []
         for field in sorted(descriptor.fields, key=lambda f: f.number):
             if field.type != FieldDescriptor.TYPE_DOUBLE:
                 raise TypeError(f"{descriptor.full_name}.{field.name} is not a double field")
@@ -119,6 +122,47 @@ class PackedDoubles:
             fmt.append(f"{len(head)}s{n}d")
             fields.append(field.name)
             heads.append(head)
+            counts.append(n)
         self.fields = tuple(fields)
         self.heads = tuple(heads)
         self.struct = struct.Struct("".join(fmt))
+        self.counts = tuple(counts)
+
+
+class PackedBlock:
+    """Blocks of messages of one :class:`PackedDoubles` layout whose first field is a double (the
+    time) and whose other fields hold n doubles each (the joint vectors), encoded in one go: the
+    messages' bytes back to back in a preallocated buffer whose heads are written once, the
+    values put in place through two strided views (the times, and the vectors as messages ×
+    fields × n). What the queued 1 kHz joint states are written through.
+
+    Args:
+        layout: the layout (TypeError unless it is of that shape).
+        capacity: the most messages in a block.
+    """
+
+    def __init__(self, layout: PackedDoubles, capacity: int) -> None:
+        counts, heads = layout.counts, layout.heads
+        n = counts[1] if len(counts) > 1 else 0
+        if counts[0] != 1 or n < 1 or set(counts[1:]) != {n} or len({len(h) for h in heads[1:]}) != 1:
+            raise TypeError(f"{layout.fields}: not a time and vectors of one length")
+        self.layout = layout
+        self.capacity = capacity
+        #: One message's size, bytes.
+        self.size = size = layout.struct.size
+        message = layout.struct.pack(
+            *(v for head, count in zip(heads, counts, strict=True) for v in (head, *[0.0] * count))
+        )
+        self._buffer = np.tile(np.frombuffer(message, np.uint8), capacity)
+        self._times = np.ndarray((capacity,), "<f8", self._buffer, len(heads[0]), (size,))
+        first = len(heads[0]) + 8 + len(heads[1])
+        shape = (capacity, len(counts) - 1, n)
+        self._vectors = np.ndarray(shape, "<f8", self._buffer, first, (size, 8 * n + len(heads[1]), 8))
+
+    def encode(self, times: Sequence[float], vectors: np.ndarray) -> bytes:
+        """The bytes of m messages (m <= capacity), each :attr:`size` long: ``times`` (s) and
+        ``vectors`` (m × fields × n, in the layout's field order)."""
+        m = len(times)
+        self._times[:m] = times
+        self._vectors[:m] = vectors
+        return self._buffer[: m * self.size].tobytes()

@@ -67,6 +67,9 @@ from ergsim.sim.status import STATUSES
 #: Uncompressed size at which a chunk is compressed and written, bytes. A hard kill loses at
 #: most this much (about half a second of a 1 kHz run).
 CHUNK_SIZE = 256 * 1024
+#: Joint states :meth:`RunLog.queue_joint_state` keeps at most before it writes them (a run's
+#: ERG-rate channels write them every ERG period, long before).
+JOINT_QUEUE = 1000
 
 PARTIAL_SUFFIX = ".partial"
 #: Name and media type of the attachment holding the robot's URDF as the run used it.
@@ -355,6 +358,11 @@ class RunLog:
         self._joints = -1
         self._joint_heads: tuple[bytes, ...] = ()
         self._joint_pack = None
+        #: Joint states queued (:meth:`queue_joint_state`): (t s, log time ns, the vectors).
+        self._queue: list[tuple[float, int, tuple]] = []
+        #: Per number of vectors (4, or 6 with the measured ones), the block encoder of the
+        #: queued joint states (for the fast path's joint count).
+        self._blocks: dict[int, messages.PackedBlock] = {}
 
     # -- hot path -------------------------------------------------------------------------------
 
@@ -383,6 +391,8 @@ class RunLog:
         time and the entries' finiteness (through their sum) and packs the message in one call
         (:class:`~ergsim.log.messages.PackedDoubles`); anything else takes :meth:`_joint_state`,
         which checks each input and names what is wrong (ParameterError)."""
+        if self._queue:
+            self.write_queued()
         if (q_measured is None or q_measured is q) and (dq_measured is None or dq_measured is dq):
             try:
                 a, b, c, d = q.tolist(), dq.tolist(), tau_cmd.tolist(), tau_applied.tolist()  # type: ignore[union-attr]
@@ -403,6 +413,81 @@ class RunLog:
             except (AttributeError, TypeError, ValueError, OverflowError, struct.error):
                 pass
         self._joint_state(t, q, dq, tau_cmd, tau_applied, q_measured, dq_measured)
+
+    def queue_joint_state(
+        self,
+        t: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        tau_cmd: np.ndarray,
+        tau_applied: np.ndarray,
+        q_measured: np.ndarray | None = None,
+        dq_measured: np.ndarray | None = None,
+    ) -> None:
+        """:meth:`joint_state`, written later with the joint states queued before it: at the next
+        write on another channel (so the file keeps the order of the calls), at :meth:`flush` and
+        :meth:`close`, or once :data:`JOINT_QUEUE` are queued. The block's checks and encoding
+        are vectorised and its messages' bytes made in one go
+        (:meth:`~ergsim.log.messages.PackedDoubles.records`): the 1 kHz path of a run, whose
+        ticks' arrays are their own (:class:`~ergsim.sim.loop.ControlTick`).
+
+        The arrays are kept, not copied: they must not change until written. The time is checked
+        now; the vectors when written: a block with a vector that is not finite or not of the
+        others' length is written message by message by :meth:`joint_state`, which raises
+        ParameterError for the first bad one (those before it are written, those after it are
+        not)."""
+        t = float(t)
+        if not 0.0 <= t < MAX_TIME:
+            time_stamp(t)  # raises, naming t
+        if self._closed:
+            self._joint_log(b"", 0)  # raises: the log is closed
+        if (q_measured is None or q_measured is q) and (dq_measured is None or dq_measured is dq):
+            vectors: tuple = (q, dq, tau_cmd, tau_applied)
+        else:
+            vectors = (q, dq, tau_cmd, tau_applied, q if q_measured is None else q_measured)
+            vectors += (dq if dq_measured is None else dq_measured,)
+        queue = self._queue
+        queue.append((t, round(t * 1e9), vectors))
+        if len(queue) >= JOINT_QUEUE:
+            self.write_queued()
+
+    def write_queued(self) -> None:
+        """Write the queued joint states now, in order, a block per layout (4 or 6 vectors)."""
+        queue, self._queue = self._queue, []
+        start = 0
+        while start < len(queue):
+            count, end = len(queue[start][2]), start + 1
+            while end < len(queue) and len(queue[end][2]) == count:
+                end += 1
+            self._write_block(queue[start:end])
+            start = end
+
+    def _write_block(self, entries: list[tuple[float, int, tuple]]) -> None:
+        arrays = [vector for _, _, vectors in entries for vector in vectors]
+        n = self._joints
+        try:
+            block = np.concatenate(arrays)
+        except (TypeError, ValueError):
+            block = None
+        if (
+            block is None
+            or block.ndim != 1
+            or block.dtype.kind not in "fiu"
+            or set(map(len, arrays)) != {n}
+            or not math.isfinite(float(block.sum()))
+        ):  # the checked path names what is wrong
+            for t, _, vectors in entries:
+                self._joint_state(t, *vectors[:4], *(vectors[4:] or (None, None)))
+            return
+        m, count = len(entries), len(entries[0][2])
+        packer = self._blocks.get(count)
+        if packer is None or packer.layout.counts[1] != n:
+            layout = self._layouts.get((n, count == 6)) or self._layout(n, count == 6)
+            packer = self._blocks[count] = messages.PackedBlock(layout, JOINT_QUEUE)
+        data = packer.encode([t for t, _, _ in entries], block.reshape(m, count, n))
+        size, log = packer.size, self._joint_log
+        for i, (_, ns, _) in enumerate(entries):
+            log(data[i * size : (i + 1) * size], ns)
 
     def _joint_state(self, t, q, dq, tau_cmd, tau_applied, q_measured, dq_measured) -> None:
         """:meth:`joint_state` with every input checked (the first call, lists, measured vectors)."""
@@ -457,6 +542,8 @@ class RunLog:
         names of ``delta_terms`` and ``compute_ms`` must be among those declared to RunLog
         (``constraint_names``, ``compute_parts``), and the vectors finite (ParameterError)."""
         t, ns = time_stamp(t)
+        if self._queue and self._queue[0][0] < t:
+            self.write_queued()
         vectors = (
             ("q_r", _floats(q_r, "q_r")),
             ("q_v", _floats(q_v, "q_v")),
@@ -502,6 +589,8 @@ class RunLog:
         (ParameterError).
         """
         t, ns = time_stamp(t)
+        if self._queue and self._queue[0][0] < t:
+            self.write_queued()
         known, perceived = self._obstacles, self._perceived
         if known is not None and obstacles.keys() - known:
             raise ParameterError("obstacles", _unknown(obstacles.keys() - known, known))
@@ -541,6 +630,8 @@ class RunLog:
         if level not in LOG_LEVELS:
             raise ParameterError("level", f"must be one of {', '.join(LOG_LEVELS)}, got {level!r}")
         t, ns = time_stamp(t)
+        if self._queue and self._queue[0][0] < t:
+            self.write_queued()
         self._events.log(
             Log(
                 timestamp=Timestamp(*sec_nsec(ns)),
@@ -556,7 +647,9 @@ class RunLog:
     def scene(self, t: float, message: SceneUpdate, topic: str = SCENE_TOPIC) -> None:
         """Log a foxglove.SceneUpdate (from :mod:`ergsim.log.scene`) on ``topic`` (``/scene``,
         ``/scene/robot`` or ``/scene/body``) at simulation time t (s)."""
-        _, ns = time_stamp(t)
+        t, ns = time_stamp(t)
+        if self._queue and self._queue[0][0] < t:
+            self.write_queued()
         if topic not in self._scenes:
             raise ParameterError("topic", f"must be one of {', '.join(SCENE_TOPICS)}, got {topic!r}")
         if not isinstance(message, SceneUpdate):
@@ -583,7 +676,9 @@ class RunLog:
 
     def transforms(self, t: float, message: FrameTransforms) -> None:
         """Log a ``/tf`` foxglove.FrameTransforms (:func:`ergsim.log.scene.transforms`) at t (s)."""
-        _, ns = time_stamp(t)
+        t, ns = time_stamp(t)
+        if self._queue and self._queue[0][0] < t:
+            self.write_queued()
         if not isinstance(message, FrameTransforms):
             raise ParameterError("transforms", f"expected a foxglove FrameTransforms, got {type(message).__name__}")
         self._tf.log(message, log_time=ns)
@@ -596,8 +691,10 @@ class RunLog:
         return self._closed
 
     def flush(self) -> None:
-        """End the chunk being filled and hand the file's bytes to the operating system: a hard
-        kill after this loses nothing written before it."""
+        """Write the queued joint states, end the chunk being filled and hand the file's bytes to
+        the operating system: a hard kill after this loses nothing written before it."""
+        if self._queue:
+            self.write_queued()
         if not self._closed:
             self._mcap.flush()
 
@@ -617,6 +714,11 @@ class RunLog:
             raise LogError(f"{self.path}: the run log is already closed")
         if status not in STATUSES:
             raise ParameterError("status", f"must be one of {', '.join(STATUSES)}, got {status!r}")
+        try:
+            if self._queue:
+                self.write_queued()
+        except ParameterError as exc:  # the log is finalised all the same, saying what was not written
+            error = f"{error}; {exc}" if error else f"joint states not written: {exc}"
         record = {"status": status}
         if summary is not None:
             record["summary"] = _ENCODE(jsonable(dict(summary), "summary"))

@@ -27,7 +27,7 @@ class LogWriter:
     """Writes the run's channels to its :class:`ergsim.log.RunLog`.
 
     - every control tick: the joint state (true, and measured when the plant measures with
-      error); the environment's events (lost markers, dropouts,
+      error), queued and written with the next ERG-rate message; the environment's events (lost markers, dropouts,
       IK); reference changes (joint-step references); reflexes;
     - every ERG tick: the ERG state (q_r, q_v, Δ and its terms, ρ, compute times), the events
       the tick reports (a CBF's infeasible QP) and an event when Δ reaches 0 and when it leaves 0;
@@ -88,7 +88,8 @@ class LogWriter:
 
     def on_control(self, tick: ControlTick) -> None:
         log, t = self.log, tick.t
-        log.joint_state(t, tick.q, tick.dq, tick.tau_cmd, tick.tau_applied, tick.q_measured, tick.dq_measured)
+        # queued: written as a block at the ERG tick (the tick's arrays are its own)
+        log.queue_joint_state(t, tick.q, tick.dq, tick.tau_cmd, tick.tau_applied, tick.q_measured, tick.dq_measured)
         if self.environment is not None:
             for event in self.environment.drain_events():
                 log.event(event.t, event.kind, event.message, event.level, event.data)

@@ -37,7 +37,10 @@ class ControlTick:
     joint state (q rad, dq rad/s) and end-effector twist ``ee_twist`` ([ṗ_e m/s, ω_e rad/s]),
     the references q_r and q_v (rad), the commanded and applied torques (Nm) and the reflexes
     that started; ``q_measured``, ``dq_measured``: what PD+g and the ERG read (the same arrays
-    as q, dq when the plant measures exactly)."""
+    as q, dq when the plant measures exactly).
+
+    A tick's arrays are its own: the loop never changes them once the tick is handed to the
+    observers, which may keep them (the log queues the joint states without a copy)."""
 
     k: int
     t: float
