@@ -22,7 +22,6 @@ import dataclasses
 import json
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -46,13 +45,12 @@ from ergsim.erg.constraints import (
 from ergsim.erg.constraints.terminal_limits import LinearisedTail
 from ergsim.erg.native import NativeGovernor, kernel_governor
 from ergsim.keys import dump
-from ergsim.log import layout
 from ergsim.obstacles import KINDS
 from ergsim.robot import PandaDescription, PandaLimits, Payload, RobotModel
 from ergsim.robot.body import Body
 from ergsim.robot.perturbation import PlantDescription, perturbed_inertials
 from ergsim.safety import SafetyLayer
-from ergsim.scenario import PayloadSpec, PlantSpec, Scenario, load_scenario
+from ergsim.scenario import PayloadSpec, PlantSpec, Scenario
 from ergsim.sim.environment import Environment
 from ergsim.sim.friction import JointFriction
 from ergsim.sim.loop import ClosedLoop
@@ -548,12 +546,3 @@ def plant_for(episode: Episode, mesh: bool = False) -> Iterator[tuple[PyBulletPl
         finally:
             if meshes is not None:
                 meshes.close()
-
-
-def layout_for_scenario(path: Path | str) -> layout.fl.Layout:
-    """The Foxglove layout (:mod:`ergsim.log.layout`) for a run of the scenario file: its DSM
-    terms, obstacles and speed limits, from its world."""
-    world = build_world(load_scenario(path))
-    episode = world.start()
-    terms = episode.governor.term_names if episode.governor is not None else ()
-    return layout.build(terms, [o.name for o in episode.true_obstacles], world.limits.dq_max.tolist())

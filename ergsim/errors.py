@@ -10,6 +10,17 @@ class ErgsimError(Exception):
     """Base class of every error ergsim raises on purpose."""
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled as Ctrl-C (:func:`terminate_as_interrupt`, which the command line installs;
+    here so that a run need not import the job pool); unlike Ctrl-C it reaches this
+    process alone, so the running jobs' workers are told to stop too."""
+
+
+def terminate_as_interrupt(signum: int, frame: object) -> None:
+    """A SIGTERM handler: stop as on Ctrl-C."""
+    raise Terminated
+
+
 class ParameterError(ErgsimError, ValueError):
     """A quantity given to ergsim is malformed: wrong length, non-finite, out of range.
 

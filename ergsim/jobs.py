@@ -25,7 +25,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from ergsim.errors import ErgsimError
+from ergsim.errors import ErgsimError, Terminated
 
 #: Times the unfinished jobs of a dead worker are run again.
 RETRIES = 1
@@ -37,16 +37,6 @@ class Interrupted(ErgsimError):
     def __init__(self, results: dict[Hashable, Any]) -> None:
         super().__init__(f"interrupted after {len(results)} job(s)")
         self.results = results
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, handled as Ctrl-C (:func:`terminate_as_interrupt`); unlike Ctrl-C it reaches this
-    process alone, so the running jobs' workers are told to stop too."""
-
-
-def terminate_as_interrupt(signum: int, frame: object) -> None:
-    """A SIGTERM handler: stop as on Ctrl-C."""
-    raise Terminated
 
 
 #: In a pool worker: Ctrl-C was pressed, so the jobs still queued for it are skipped.

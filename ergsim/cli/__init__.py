@@ -13,8 +13,7 @@ import click
 
 from ergsim import __version__
 from ergsim.cli.exit_codes import BAD_INPUT
-from ergsim.errors import ErgsimError
-from ergsim.jobs import terminate_as_interrupt
+from ergsim.errors import ErgsimError, terminate_as_interrupt
 
 #: Every command, by name: its module of :mod:`ergsim.cli` (``ergsim.cli.<name>``, whose
 #: ``command`` it is). A command's module, and what it imports, loads when it runs (or for --help).

@@ -7,8 +7,22 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ergsim.build import layout_for_scenario
+import foxglove.layouts as fl
+
+from ergsim.build import build_world
+from ergsim.log import layout
 from ergsim.log.layout import DOCS_LAYOUT, DOCS_SCENARIO, text
+from ergsim.scenario import load_scenario
+
+
+def layout_for_scenario(path: Path | str) -> fl.Layout:
+    """The Foxglove layout (:mod:`ergsim.log.layout`) for a run of the scenario file: its DSM
+    terms, obstacles and speed limits, from its world. (Here, not in ergsim.build: foxglove's
+    layouts cost ~80 ms to import, which a run does not need.)"""
+    world = build_world(load_scenario(path))
+    episode = world.start()
+    terms = episode.governor.term_names if episode.governor is not None else ()
+    return layout.build(terms, [o.name for o in episode.true_obstacles], world.limits.dq_max.tolist())
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -12,7 +12,7 @@ The layout (Foxglove: *Layouts* → *Import from file*) shows:
 A map entry is addressed as Foxglove reads a protobuf map, a list of {key, value}:
 ``/erg/state.delta_terms[:]{key=="torque"}.value``. The names come from a log (its channels'
 metadata: :func:`layout_for`) or from a scenario's world (:func:`build`, through
-:func:`ergsim.build.layout_for_scenario`); ``docs/foxglove-layout.json`` is Exp. 6's, written by
+:func:`ergsim.cli.layout.layout_for_scenario`); ``docs/foxglove-layout.json`` is Exp. 6's, written by
 ``python -m ergsim.cli.layout``.
 """
 

@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 
-from ergsim.build import layout_for_scenario
+from ergsim.cli.layout import layout_for_scenario
 from ergsim.log import read_log
 from ergsim.log.layout import DOCS_LAYOUT, DOCS_SCENARIO, layout_for, text, topics_named
 from ergsim.logged_run import run_scenario
