@@ -306,3 +306,28 @@ def test_bench_whole_runs_time_every_part_and_the_floor(tmp_path):
     text = page.read_text()
     assert "| short: part | s | µs per control tick | share of the wall time |" in text
     assert "| **floor (ERG + physics)** |" in text and "run / floor" in text
+
+
+def test_bench_imports_sums_python_s_import_timer_by_package(tmp_path):
+    """--imports: a fresh `ergsim run` under -X importtime; the total is the sum of the modules'
+    own times, split by package (ergsim's by subpackage), and a run imports neither matplotlib,
+    Ray, pyarrow nor foxglove's layouts."""
+    from ergsim.bench.imports import package_of, parse
+
+    assert package_of("ergsim.scenario.schema") == "ergsim.scenario" and package_of("numpy.linalg") == "numpy"
+    total, packages = parse(
+        "import time: self [us] | cumulative | imported package\n"
+        "import time:       100 |        100 |     numpy.linalg\n"
+        "import time:       400 |        500 |   numpy\n"
+        "import time:      2000 |       2500 | ergsim.scenario.schema\n"
+    )
+    assert total == 2.5 and packages == {"ergsim.scenario": 2.0, "numpy": 0.5}
+    result = invoke("bench", "--imports", short_scenario(tmp_path), "--repeats", "1")
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert "imports of `ergsim run " in result.output and " ms (median of 1: " in result.output
+    names = [line.split()[0] for line in lines if line.startswith("  ")]
+    assert "pinocchio" in names and "ergsim.scenario" in names
+    listed = result.output
+    for heavy in ("matplotlib", "ray", "pyarrow"):
+        assert f"  {heavy} " not in listed

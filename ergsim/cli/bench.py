@@ -58,7 +58,16 @@ if TYPE_CHECKING:
     "and the floor of the same run (its ERG ticks + its PyBullet calls), medians of --repeats runs "
     "(default Exp. 1 and Exp. 6 with both body models; --duration: simulated s, default the scenario's).",
 )
-@click.option("--repeats", type=click.IntRange(min=1), default=3, show_default=True, help="--whole: runs per scenario.")
+@click.option(
+    "--imports",
+    "import_costs",
+    is_flag=True,
+    help="Instead: what `ergsim run` imports (python -X importtime, each run in a fresh process for one ERG "
+    "period): the total and the largest top-level imports, medians of --repeats runs (default Exp. 6).",
+)
+@click.option(
+    "--repeats", type=click.IntRange(min=1), default=3, show_default=True, help="--whole, --imports: runs per scenario."
+)
 @click.option(
     "--markdown",
     "markdown_file",
@@ -78,6 +87,7 @@ def command(
     sweep_cases: int | None,
     log_costs: bool,
     whole: bool,
+    import_costs: bool,
     repeats: int,
     markdown_file: Path | None,
     child_report: Path | None,
@@ -104,6 +114,7 @@ def command(
       ergsim bench --sweep 8
       ergsim bench --kernel both --markdown outputs/bench.md
       ergsim bench --log
+      ergsim bench --imports
       ergsim bench --whole scenarios/exp6_human_follow_reference.yaml --duration 10
     """
     if child_report is not None:  # one timed run of --whole, in its own process
@@ -130,6 +141,12 @@ def command(
         if executors == ("local",):
             click.echo("Ray is not installed (pip install 'ergsim[ray]'): timing the local executor only", err=True)
         tables.sweeps(report, sweep_cases, duration or 1.0, executors)
+    elif import_costs:
+        from ergsim.bench.imports import imports_table  # deferred: as tables
+
+        paths = list(scenarios) or [Path("scenarios/exp6_human_follow_reference.yaml")]
+        loaded = load(paths, overrides, quiet=True)
+        imports_table(report, [(path, _first_tick_run(s)) for path, s in zip(paths, loaded, strict=True)], repeats)
     elif log_costs:
         paths = list(scenarios) or [Path("scenarios/exp6_human_follow_reference.yaml")]
         tables.log_costs(report, load(paths, overrides, quiet=True), duration or 3.0)
@@ -138,6 +155,14 @@ def command(
     if markdown_file is not None:
         markdown_file.write_text(report.page(), encoding="utf-8")
         click.echo(f"markdown: {markdown_file}")
+
+
+def _first_tick_run(scenario) -> float:
+    """A run's duration (s) that reaches its first ERG tick: one ERG period, after the first joint
+    step of a stepped reference (the steps after the end are dropped, never all of them)."""
+    period = 1.0 / scenario.rates.erg
+    steps = scenario.reference.joint_steps
+    return min(scenario.duration, (steps[0].t if steps else 0.0) + period)
 
 
 def _layers(
