@@ -278,8 +278,6 @@ def log_costs(report: Report, scenarios: Sequence[Scenario], duration: float) ->
     report.say(measured_on(load, load)[-1])  # the machine, its load and the commit
     costs = encoding_costs()
     report.say("log writing, median µs per message (Exp. 6's shapes); older = JSON + Python mcap writer")
-    report.say(f"{'channel':<26}{'this format':>12}{'older':>10}{'older/this':>12}")
-    report.table("channel", "this format (µs)", "older JSON (µs)", "older / this")
     rates = {
         "joint_state": "1 kHz",
         "joint_state_queued": "1 kHz, blocks of 10",
@@ -287,11 +285,14 @@ def log_costs(report: Report, scenarios: Sequence[Scenario], duration: float) ->
         "clearance": "ERG",
         "tf": "ERG, 10 frames",
     }
+    width = 2 + max(len(f"{name} ({rate})") for name, rate in rates.items())
+    report.say(f"{'channel':<{width}}{'this format':>12}{'older':>10}{'older/this':>12}")
+    report.table("channel", "this format (µs)", "older JSON (µs)", "older / this")
     for name, value in costs.protobuf.items():
         old = costs.json.get(name)
         label = f"{name} ({rates[name]})"
         ratio = f"{old / value:.1f}" if old else ""
-        report.say(f"{label:<26}{value:12.2f}{old if old else float('nan'):10.2f}{ratio:>12}")
+        report.say(f"{label:<{width}}{value:12.2f}{old if old else float('nan'):10.2f}{ratio:>12}")
         report.row(label, f"{value:.2f}", f"{old:.2f}" if old else "", ratio)
     for scenario in scenarios:
         run = run_costs(scenario, duration)
