@@ -160,7 +160,8 @@ class KernelParameters:
     """The governor's parameters, set by name (``NativeGovernor``): the robot's URDF text and
     end-effector frame and offset (m), the body's extra points' offsets, PD gains, η, the ERG's
     period (s), the prediction's and the safeguard's steps (s) and counts, the safeguard's switch
-    and its most halvings of the step."""
+    and its most halvings of the step, and whether its acceptance rollout of q_r runs on a second
+    thread during the main prediction when ρ_rep = 0 (the results unchanged, bit for bit)."""
 
     urdf: str
     ee_offset: Array
@@ -176,6 +177,7 @@ class KernelParameters:
     safeguard_steps: int
     safeguarded: bool
     max_halvings: int
+    speculative_safeguard: bool
     def __init__(self) -> None: ...
 
 class Kernel:
@@ -189,6 +191,15 @@ class Kernel:
     @property
     def workspace_allocations(self) -> int:
         """How often the workspaces were (re)allocated (none after the first tick)."""
+    @property
+    def speculative_used(self) -> int:
+        """Ticks whose safeguard used the acceptance rollout of q_r run on the second thread."""
+    @property
+    def speculative_discarded(self) -> int:
+        """Ticks that started that rollout and did not use it."""
+    @property
+    def speculative_unstarted(self) -> int:
+        """Ticks that needed it before the second thread had begun it (run on the main thread)."""
     def add_obstacle(self, obstacle: Obstacle) -> int: ...
     def obstacle(self, index: int, /) -> Obstacle: ...
     def add_constraint(self, name: str, kappa: float, dsm: bool, parameters: ConstraintParameters) -> None: ...

@@ -176,8 +176,9 @@ def sync_obstacle(obstacle: ObstacleConstraint, compiled: Any) -> None:
         raise NativeUnsupported(f"the obstacle kind {kind!r} is not compiled")
 
 
-def kernel_parameters(reference: Governor) -> Any:
-    """The kernel's ``KernelParameters`` of a Python governor, field by field."""
+def kernel_parameters(reference: Governor, speculative_safeguard: bool = True) -> Any:
+    """The kernel's ``KernelParameters`` of a Python governor, field by field; and
+    ``speculative_safeguard`` (the compiled kernel's alone, see :class:`NativeGovernor`)."""
     native = native_module()
     robot = reference.robot
     predictor, safeguard = reference.predictor, reference.safeguard_predictor
@@ -196,6 +197,7 @@ def kernel_parameters(reference: Governor) -> Any:
     parameters.safeguard_steps = safeguard.steps
     parameters.safeguarded = reference.update_mode == "safeguarded"
     parameters.max_halvings = reference.max_halvings
+    parameters.speculative_safeguard = speculative_safeguard
     return parameters
 
 
@@ -239,18 +241,24 @@ class NativeGovernor:
 
     The obstacles' geometry is copied to the kernel before every tick (the people's perceived
     parts move); nothing else crosses the boundary.
+
+    ``speculative_safeguard`` (default on): when ρ_rep = 0 at q_v, the safeguard's acceptance
+    rollout of q_r (its full step's candidate whatever Δ is) runs on the kernel's second thread
+    during the main prediction, and is used only if the safeguard's first rollout is for a q_v
+    bitwise equal to q_r. The tick's results are those without it, bit for bit
+    (tests/erg/test_speculative.py); :attr:`speculation` counts how often it served.
     """
 
     kernel_name = "native"
 
-    def __init__(self, reference: Governor) -> None:
+    def __init__(self, reference: Governor, speculative_safeguard: bool = True) -> None:
         check_supported(reference)
         native = native_module()
         if native is None:
             raise NativeUnsupported(unavailable_reason() or "the compiled kernel is not available")
         self.reference = reference
         robot = reference.robot
-        self.kernel = native.Kernel(kernel_parameters(reference))
+        self.kernel = native.Kernel(kernel_parameters(reference, speculative_safeguard))
         if self.kernel.nq != robot.nq:
             raise NativeUnsupported(f"the kernel's model has {self.kernel.nq} joints, the robot {robot.nq}")
         n_points = self.kernel.n_points
@@ -271,6 +279,19 @@ class NativeGovernor:
         self._rho_att = np.zeros(n)
         self._rho_rep = np.zeros(n)
         self._times = np.zeros(len(TIME_PARTS))
+
+    @property
+    def speculation(self) -> dict[str, int]:
+        """The speculative acceptance rollouts so far: ticks that ``used`` one, ticks that
+        ``discarded`` one (the safeguard's first rollout was for another q_v, or there was none)
+        and ticks that needed one the worker had not begun (``unstarted``: run on the main
+        thread)."""
+        kernel = self.kernel
+        return {
+            "used": int(kernel.speculative_used),
+            "discarded": int(kernel.speculative_discarded),
+            "unstarted": int(kernel.speculative_unstarted),
+        }
 
     def __getattr__(self, name: str) -> Any:
         """Everything but :meth:`update` is the reference governor's (parameters, constraints)."""

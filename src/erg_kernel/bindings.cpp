@@ -213,7 +213,8 @@ NB_MODULE(_native, m) {
       .def_rw("safeguard_dt", &KernelParameters::safeguard_dt)
       .def_rw("safeguard_steps", &KernelParameters::safeguard_steps)
       .def_rw("safeguarded", &KernelParameters::safeguarded)
-      .def_rw("max_halvings", &KernelParameters::max_halvings);
+      .def_rw("max_halvings", &KernelParameters::max_halvings)
+      .def_rw("speculative_safeguard", &KernelParameters::speculative_safeguard);
 
   nb::class_<Kernel>(m, "Kernel")
       .def(nb::init<const KernelParameters&>(), "parameters"_a)
@@ -224,6 +225,9 @@ NB_MODULE(_native, m) {
       .def("add_constraint", &Kernel::add_constraint, "name"_a, "kappa"_a, "dsm"_a, "parameters"_a)
       .def("dsm_names", &Kernel::dsm_names)
       .def_prop_ro("workspace_allocations", &Kernel::workspace_allocations)
+      .def_prop_ro("speculative_used", &Kernel::speculative_used)
+      .def_prop_ro("speculative_discarded", &Kernel::speculative_discarded)
+      .def_prop_ro("speculative_unstarted", &Kernel::speculative_unstarted)
       .def("body_points",
            [](Kernel& k, const Vec& q) {
              const Matrix3X& p = k.body_points(q);

@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -108,7 +109,6 @@ double obstacle_clearance(const Obstacle& o, const Matrix3X& points, double* scr
 
 Kernel::Kernel(const KernelParameters& parameters) : parameters_(parameters) {
   pinocchio::urdf::buildModelFromXML(parameters_.urdf, model_);  // as RobotModel: pin.buildModelFromXML
-  data_ = Data(model_);
   config_data_ = Data(model_);
   n_ = model_.nq;
   if (parameters_.extra_offsets.cols() != 3) throw std::invalid_argument("extra_offsets must be e x 3");
@@ -123,23 +123,45 @@ Kernel::Kernel(const KernelParameters& parameters) : parameters_(parameters) {
   dt_[1] = parameters_.safeguard_dt;
   steps_[0] = parameters_.prediction_steps;
   steps_[1] = parameters_.safeguard_steps;
-  for (Configuration* c : {&config_, &candidate_}) {
+  for (Configuration* c : {&config_, &candidate_, &rollout_.terminal, &speculative_rollout_.terminal}) {
     c->q = Vec::Zero(n_);
     c->points = Matrix3X::Zero(3, n_points_);
     c->jacobians.assign(n_points_, Matrix3X::Zero(3, n_));
     c->gravity = Vec::Zero(n_);
   }
-  step_points_ = Matrix3X::Zero(3, n_points_);
-  for (Vec* v : {&tau_, &qk_, &dqk_, &ddq_, &work_n_, &work_n2_, &step_, &candidate_q_, &rep_part_, &field_att_,
-                 &field_rep_})
+  for (Vec* v : {&work_n_, &work_n2_, &step_, &candidate_q_, &rep_part_, &field_att_, &field_rep_, &speculative_q_,
+                 &speculative_dq_, &speculative_q_v_})
     *v = Vec::Zero(n_);
   joint_jacobian_ = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, n_);
   interpolated_ = Matrix3X::Zero(3, n_);
   svd_ = Eigen::JacobiSVD<Matrix3X>(3, n_, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  tail_.q_v = Vec::Zero(n_);
-  tail_.jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, n_);
-  tail_bounds_ = Vec::Zero(2 * n_ + 2);
+  allocate(rollout_);
+  allocate(speculative_rollout_);
+  speculative_rollout_.cancel = &speculative_cancel_;
   allocations_ = 1;
+  // The speculative acceptance rollout's thread, for the kernel's life (none is made per tick).
+  if (parameters_.safeguarded && parameters_.speculative_safeguard)
+    worker_ = std::thread(&Kernel::speculation_worker, this);
+}
+
+Kernel::~Kernel() {
+  if (!worker_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_one();
+  worker_.join();
+}
+
+void Kernel::allocate(RolloutWorkspace& w) {
+  w.data = Data(model_);
+  w.config_data = Data(model_);
+  w.points = Matrix3X::Zero(3, n_points_);
+  for (Vec* v : {&w.q, &w.dq, &w.ddq, &w.tau, &w.offset}) *v = Vec::Zero(n_);
+  w.tail.q_v = Vec::Zero(n_);
+  w.tail.jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, n_);
+  w.tail_bounds = Vec::Zero(2 * n_ + 2);
 }
 
 void Kernel::grow(Matrix3X& m, int cols) {
@@ -162,6 +184,8 @@ int Kernel::add_obstacle(const Obstacle& obstacle) {
   obstacles_.push_back(obstacle);
   const int entries = obstacle.entries();
   grow(scratch_, entries);
+  grow(rollout_.clearances, entries);
+  grow(speculative_rollout_.clearances, entries);
   grow(scratch_lam_, entries);
   grow(scratch_amp_, entries);
   grow(directions_, entries);
@@ -215,7 +239,9 @@ void Kernel::add_constraint(const std::string& name, double kappa, bool dsm, con
   constraints_.push_back({name, kappa, dsm, parameters});
   if (dsm) dsm_index_.push_back(int(constraints_.size()) - 1);
   const int m = int(dsm_index_.size());
-  for (Vec* v : {&running_, &current_margins_, &candidate_margins_, &terms_scratch_}) grow(*v, m);
+  for (Vec* v : {&rollout_.running, &speculative_rollout_.running, &current_margins_, &candidate_margins_,
+                 &terms_scratch_, &speculative_terms_})
+    grow(*v, m);
 }
 
 std::vector<std::string> Kernel::dsm_names() const {
@@ -226,11 +252,11 @@ std::vector<std::string> Kernel::dsm_names() const {
 
 // --- configurations (RobotData.body_points, body_jacobians, gravity) ----------------------------
 
-void Kernel::configure(Configuration& config, const Vec& q) {
+void Kernel::configure(Configuration& config, const Vec& q, Data& data) {
   config.q = q;
-  pinocchio::forwardKinematics(model_, config_data_, config.q);
-  for (int i = 1; i <= n_; ++i) config.points.col(i - 1) = config_data_.oMi[i].translation();
-  const auto& last = config_data_.oMi[n_];
+  pinocchio::forwardKinematics(model_, data, config.q);
+  for (int i = 1; i <= n_; ++i) config.points.col(i - 1) = data.oMi[i].translation();
+  const auto& last = data.oMi[n_];
   const Matrix& extra = parameters_.extra_offsets;
   config.points.col(n_) = last.rotation() * parameters_.ee_offset + last.translation();
   for (int e = 0; e < extra.rows(); ++e)
@@ -371,17 +397,17 @@ void Kernel::navigation(const Vec& q_v, const Vec& q_r, Vec& rho_att, Vec& rho_r
 
 // --- the DSM (Predictor.predict + Governor.dsm, eqs. 31-43) ------------------------------------
 
-double Kernel::gamma(const TerminalClearance& c, const Matrix3X& points) {
+double Kernel::gamma(const TerminalClearance& c, const Matrix3X& points, double* clearances) {
   // TerminalClearanceConstraint.gamma_from_points: min over obstacles and moving entries of
   // max(clearance - delta, 0)^2 / (2 b^2), J.
   double result = INF;
   for (std::size_t k = 0; k < c.obstacles.size(); ++k) {
     const Obstacle& o = obstacles_[c.obstacles[k]];
     const Vec& bound = c.bounds[k];
-    obstacle_clearances(o, points, scratch_.data());
+    obstacle_clearances(o, points, clearances);
     for (int i = 0; i < o.entries(); ++i) {
       if (!(bound[i] > 0.0)) continue;
-      const double slack = std::max(scratch_[i] - o.delta, 0.0);
+      const double slack = std::max(clearances[i] - o.delta, 0.0);
       result = std::min(result, slack * slack / (2.0 * bound[i] * bound[i]));
     }
   }
@@ -391,15 +417,16 @@ double Kernel::gamma(const TerminalClearance& c, const Matrix3X& points) {
 // LinearisedTail.modes: the modes of A = [[0, I], [-M^-1 K_P, -M^-1 K_D]] at q_v, M = M(q_v), the
 // speed outputs of each mode's velocity part and its torque output C_tau w, C_tau = [G - K_P, -K_D]
 // with G = dg/dq at q_v, and |g(q_v)|; cached for the last q_v.
-bool Kernel::tail_modes(const Vec& q_v) {
-  if (tail_.cached && tail_.q_v == q_v) return tail_.ok;
-  TailWorkspace& t = tail_;
+bool Kernel::tail_modes(RolloutWorkspace& w, const Vec& q_v) {
+  TailWorkspace& t = w.tail;
+  if (t.cached && t.q_v == q_v) return t.ok;
+  Data& config_data = w.config_data;
   t.q_v = q_v;
   t.cached = true;
   t.ok = false;
   const int n = n_;
-  pinocchio::crba(model_, config_data_, q_v);  // the upper triangle of M (RobotData.mass_matrix)
-  t.mass = config_data_.M.triangularView<Eigen::Upper>();
+  pinocchio::crba(model_, config_data, q_v);  // the upper triangle of M (RobotData.mass_matrix)
+  t.mass = config_data.M.triangularView<Eigen::Upper>();
   t.mass.triangularView<Eigen::StrictlyLower>() = t.mass.transpose();
   t.mass_llt.compute(t.mass);
   if (t.mass_llt.info() != Eigen::Success) return false;
@@ -413,12 +440,12 @@ bool Kernel::tail_modes(const Vec& q_v) {
   if (t.eigen.info() != Eigen::Success) return false;
   const TailComplexMatrix modes = t.eigen.eigenvectors();
   t.modes_lu.compute(modes);
-  pinocchio::computeJointJacobians(model_, config_data_, q_v);
+  pinocchio::computeJointJacobians(model_, config_data, q_v);
   t.jacobian.setZero();
-  pinocchio::getFrameJacobian(model_, config_data_, parameters_.ee_frame, pinocchio::LOCAL_WORLD_ALIGNED, t.jacobian);
+  pinocchio::getFrameJacobian(model_, config_data, parameters_.ee_frame, pinocchio::LOCAL_WORLD_ALIGNED, t.jacobian);
   t.gravity_derivative.setZero(n, n);
-  pinocchio::computeGeneralizedGravityDerivatives(model_, config_data_, q_v, t.gravity_derivative);
-  t.gravity = config_data_.g.cwiseAbs();  // the derivatives' pass leaves g(q_v) in data.g
+  pinocchio::computeGeneralizedGravityDerivatives(model_, config_data, q_v, t.gravity_derivative);
+  t.gravity = config_data.g.cwiseAbs();  // the derivatives' pass leaves g(q_v) in data.g
   t.outputs.resize(2 * n + 2, 2 * n);
   for (int m = 0; m < 2 * n; ++m) {
     std::complex<double> linear[3] = {0.0, 0.0, 0.0}, angular[3] = {0.0, 0.0, 0.0};
@@ -443,10 +470,14 @@ bool Kernel::tail_modes(const Vec& q_v) {
 }
 
 bool Kernel::tail_bounds(const Vec& q_v, const Vec& q, const Vec& dq, double* out) {
+  return tail_bounds(rollout_, q_v, q, dq, out);
+}
+
+bool Kernel::tail_bounds(RolloutWorkspace& w, const Vec& q_v, const Vec& q, const Vec& dq, double* out) {
   // LinearisedTail.bounds: sum_m |c_m| ||C w_m||, c = W^-1 [q - q_v, dq], plus |g(q_v)| for the torques.
   if (n_ > MAX_TAIL_JOINTS) return false;
-  if (!tail_modes(q_v)) return false;
-  TailWorkspace& t = tail_;
+  if (!tail_modes(w, q_v)) return false;
+  TailWorkspace& t = w.tail;
   const int n = n_;
   t.state.resize(2 * n);
   for (int j = 0; j < n; ++j) {
@@ -465,7 +496,7 @@ bool Kernel::tail_bounds(const Vec& q_v, const Vec& q, const Vec& dq, double* ou
   return finite;
 }
 
-bool Kernel::step_margin(const Constraint& c, const StepState& s, double& margin) {
+bool Kernel::step_margin(RolloutWorkspace& w, const Constraint& c, const StepState& s, double& margin) {
   return std::visit(overloaded{
                         [&](const TorqueLimit& p) {  // eq. (34), over tau_1 ... tau_N
                           if (s.k == s.steps) return false;
@@ -487,7 +518,7 @@ bool Kernel::step_margin(const Constraint& c, const StepState& s, double& margin
                           return true;
                         },
                         [&](const ObstacleTerm& p) {  // eqs. (38)-(40)
-                          margin = obstacle_clearance(obstacles_[p.obstacle], s.points, scratch_.data());
+                          margin = obstacle_clearance(obstacles_[p.obstacle], s.points, w.clearances.data());
                           return true;
                         },
                         [](const auto&) { return false; },  // the terminal kinds: at the end of the horizon
@@ -495,23 +526,23 @@ bool Kernel::step_margin(const Constraint& c, const StepState& s, double& margin
                     c.parameters);
 }
 
-bool Kernel::current_tail_bounds(const TerminalState& s) {
-  if (!tail_bounds_current_) {
-    tail_bounds_ok_ = tail_bounds(s.q_v, s.q, s.dq, tail_bounds_.data());
-    tail_bounds_current_ = true;
+bool Kernel::current_tail_bounds(RolloutWorkspace& w, const TerminalState& s) {
+  if (!w.tail_bounds_current) {
+    w.tail_bounds_ok = tail_bounds(w, s.q_v, s.q, s.dq, w.tail_bounds.data());
+    w.tail_bounds_current = true;
   }
-  return tail_bounds_ok_;
+  return w.tail_bounds_ok;
 }
 
-bool Kernel::terminal_margin(const Constraint& c, const TerminalState& s, double& margin) {
+bool Kernel::terminal_margin(RolloutWorkspace& w, const Constraint& c, const TerminalState& s, double& margin) {
   return std::visit(overloaded{
                         [&](const TerminalEnergy& p) {  // E_term - V, eq. (41)
                           margin = p.e_term - s.energy;
                           return true;
                         },
                         [&](const TerminalClearance& p) {  // Gamma(q_v) - V
-                          configure(candidate_, s.q_v);
-                          margin = gamma(p, candidate_.points) - s.energy;
+                          configure(w.terminal, s.q_v, w.config_data);
+                          margin = gamma(p, w.terminal.points, w.clearances.data()) - s.energy;
                           return true;
                         },
                         [&](const TerminalJointRange& p) {  // Gamma_q(q_v) - V (joint_range_gamma)
@@ -525,23 +556,23 @@ bool Kernel::terminal_margin(const Constraint& c, const TerminalState& s, double
                           return true;
                         },
                         [&](const TerminalSpeed& p) {  // the limits less the linearised tail's bounds
-                          if (!current_tail_bounds(s)) {
+                          if (!current_tail_bounds(w, s)) {
                             margin = -INF;
                             return true;
                           }
                           margin = INF;
-                          for (int j = 0; j < n_; ++j) margin = std::min(margin, p.dq_max[j] - tail_bounds_[j]);
-                          margin = std::min(margin, p.linear_max - tail_bounds_[n_]);
-                          margin = std::min(margin, p.angular_max - tail_bounds_[n_ + 1]);
+                          for (int j = 0; j < n_; ++j) margin = std::min(margin, p.dq_max[j] - w.tail_bounds[j]);
+                          margin = std::min(margin, p.linear_max - w.tail_bounds[n_]);
+                          margin = std::min(margin, p.angular_max - w.tail_bounds[n_ + 1]);
                           return true;
                         },
                         [&](const TerminalTorque& p) {  // the torque limits less the tail's torque bounds
-                          if (!current_tail_bounds(s)) {
+                          if (!current_tail_bounds(w, s)) {
                             margin = -INF;
                             return true;
                           }
                           margin = INF;
-                          for (int j = 0; j < n_; ++j) margin = std::min(margin, p.tau_max[j] - tail_bounds_[n_ + 2 + j]);
+                          for (int j = 0; j < n_; ++j) margin = std::min(margin, p.tau_max[j] - w.tail_bounds[n_ + 2 + j]);
                           return true;
                         },
                         [](const auto&) { return false; },
@@ -551,6 +582,11 @@ bool Kernel::terminal_margin(const Constraint& c, const TerminalState& s, double
 
 DsmResult Kernel::dsm(const Vec& q, const Vec& dq, const Vec& q_v, bool safeguard, bool stop_at_zero, double* terms,
                       Trajectory* trajectory) {
+  return dsm(rollout_, q, dq, q_v, safeguard, stop_at_zero, terms, trajectory);
+}
+
+DsmResult Kernel::dsm(RolloutWorkspace& w, const Vec& q, const Vec& dq, const Vec& q_v, bool safeguard,
+                      bool stop_at_zero, double* terms, Trajectory* trajectory) {
   const int which = safeguard ? 1 : 0;
   const double dt = dt_[which];
   const int steps = steps_[which];
@@ -559,9 +595,9 @@ DsmResult Kernel::dsm(const Vec& q, const Vec& dq, const Vec& q_v, bool safeguar
   const Vec& kd = parameters_.kd;
   const Vec3& ee_offset = parameters_.ee_offset;
   const Matrix& extra = parameters_.extra_offsets;
-  for (int d = 0; d < m; ++d) running_[d] = INF;
-  qk_ = q;
-  dqk_ = dq;
+  for (int d = 0; d < m; ++d) w.running[d] = INF;
+  w.q = q;
+  w.dq = dq;
   double top_speed = 0.0;
   bool finite = true;
   DsmResult result;
@@ -570,55 +606,59 @@ DsmResult Kernel::dsm(const Vec& q, const Vec& dq, const Vec& q_v, bool safeguar
     trajectory->dq.row(0) = dq.transpose();
   }
   for (int k = 0; k <= steps; ++k) {
+    if (w.cancel != nullptr && w.cancel->load(std::memory_order_relaxed)) {  // its result will not be used
+      result.stopped = true;
+      return result;
+    }
     // tau_{k+1} = K_P (q_v - q_k) - K_D dq_k + g(q_k), eq. (32); the last state only needs its
     // kinematics (the previous tau is passed, as Predictor.predict does).
     if (k < steps) {
-      const Vec& g = pinocchio::computeGeneralizedGravity(model_, data_, qk_);
-      tau_ = kp.cwiseProduct(q_v - qk_) - kd.cwiseProduct(dqk_) + g;
+      const Vec& g = pinocchio::computeGeneralizedGravity(model_, w.data, w.q);
+      w.tau = kp.cwiseProduct(q_v - w.q) - kd.cwiseProduct(w.dq) + g;
     }
-    pinocchio::aba(model_, data_, qk_, dqk_, tau_, pinocchio::Convention::WORLD);
-    if (k < steps) ddq_ = data_.ddq;
+    pinocchio::aba(model_, w.data, w.q, w.dq, w.tau, pinocchio::Convention::WORLD);
+    if (k < steps) w.ddq = w.data.ddq;
     for (int j = 0; j < n_; ++j) {
-      top_speed = std::max(top_speed, std::abs(dqk_[j]));
-      finite = finite && std::isfinite(qk_[j]) && (k == steps || std::isfinite(tau_[j]));
+      top_speed = std::max(top_speed, std::abs(w.dq[j]));
+      finite = finite && std::isfinite(w.q[j]) && (k == steps || std::isfinite(w.tau[j]));
     }
     // The body points of state k and the end-effector twist [v_e, w_e] (ov: at the world origin).
-    for (int i = 1; i <= n_; ++i) step_points_.col(i - 1) = data_.oMi[i].translation();
-    const auto& last = data_.oMi[n_];
-    step_points_.col(n_) = last.rotation() * ee_offset + last.translation();
+    for (int i = 1; i <= n_; ++i) w.points.col(i - 1) = w.data.oMi[i].translation();
+    const auto& last = w.data.oMi[n_];
+    w.points.col(n_) = last.rotation() * ee_offset + last.translation();
     for (int e = 0; e < extra.rows(); ++e)
-      step_points_.col(n_ + 1 + e) = last.rotation() * extra.row(e).transpose() + last.translation();
-    const Vec3 angular = data_.ov[n_].angular();
-    const Vec3 linear = data_.ov[n_].linear() + angular.cross(Vec3(step_points_.col(n_)));
+      w.points.col(n_ + 1 + e) = last.rotation() * extra.row(e).transpose() + last.translation();
+    const Vec3 angular = w.data.ov[n_].angular();
+    const Vec3 linear = w.data.ov[n_].linear() + angular.cross(Vec3(w.points.col(n_)));
     if (trajectory != nullptr) {
-      if (k < steps) trajectory->tau.row(k) = tau_.transpose();
-      for (int i = 0; i < n_points_; ++i) trajectory->points.block<1, 3>(k, 3 * i) = step_points_.col(i).transpose();
+      if (k < steps) trajectory->tau.row(k) = w.tau.transpose();
+      for (int i = 0; i < n_points_; ++i) trajectory->points.block<1, 3>(k, 3 * i) = w.points.col(i).transpose();
       trajectory->ee_twist.block<1, 3>(k, 0) = linear.transpose();
       trajectory->ee_twist.block<1, 3>(k, 3) = angular.transpose();
     }
     // Each DSM constraint's running least margin over the horizon, eqs. (34)-(40).
-    const StepState state{k, steps, qk_, dqk_, tau_, step_points_, linear, angular};
+    const StepState state{k, steps, w.q, w.dq, w.tau, w.points, linear, angular};
     bool crossed = false;
     for (int d = 0; d < m; ++d) {
       double margin;
-      if (!step_margin(constraints_[dsm_index_[d]], state, margin)) continue;
-      running_[d] = std::min(running_[d], margin);
-      crossed = crossed || !(running_[d] > 0.0);
+      if (!step_margin(w, constraints_[dsm_index_[d]], state, margin)) continue;
+      w.running[d] = std::min(w.running[d], margin);
+      crossed = crossed || !(w.running[d] > 0.0);
     }
     if (stop_at_zero && (crossed || !finite || !(top_speed < DIVERGENCE_SPEED))) {
       result.stopped = true;
       result.valid = finite && top_speed < DIVERGENCE_SPEED;
-      for (int d = 0; d < m; ++d) terms[d] = constraints_[dsm_index_[d]].kappa * running_[d];
+      for (int d = 0; d < m; ++d) terms[d] = constraints_[dsm_index_[d]].kappa * w.running[d];
       result.delta = 0.0;
       return result;
     }
     if (k == steps) break;
     // Symplectic Euler, eq. (32).
-    dqk_ = ddq_ * dt + dqk_;
-    qk_ = dqk_ * dt + qk_;
+    w.dq = w.ddq * dt + w.dq;
+    w.q = w.dq * dt + w.q;
     if (trajectory != nullptr) {
-      trajectory->q.row(k + 1) = qk_.transpose();
-      trajectory->dq.row(k + 1) = dqk_.transpose();
+      trajectory->q.row(k + 1) = w.q.transpose();
+      trajectory->dq.row(k + 1) = w.dq.transpose();
     }
   }
   result.valid = finite && top_speed < DIVERGENCE_SPEED;
@@ -630,20 +670,20 @@ DsmResult Kernel::dsm(const Vec& q, const Vec& dq, const Vec& q_v, bool safeguar
     return result;
   }
   // V(q_N, dq_N, q_v) of eq. (42)
-  const double kinetic = pinocchio::computeKineticEnergy(model_, data_, qk_, dqk_);
-  work_n_ = q_v - qk_;
+  const double kinetic = pinocchio::computeKineticEnergy(model_, w.data, w.q, w.dq);
+  w.offset = q_v - w.q;
   double potential = 0.0;
-  for (int j = 0; j < n_; ++j) potential += (0.5 * work_n_[j]) * (kp[j] * work_n_[j]);
+  for (int j = 0; j < n_; ++j) potential += (0.5 * w.offset[j]) * (kp[j] * w.offset[j]);
   const double energy = kinetic + potential;
   if (trajectory != nullptr) trajectory->terminal_energy = energy;
-  const TerminalState terminal{q_v, qk_, dqk_, energy};
-  tail_bounds_current_ = false;
+  const TerminalState terminal{q_v, w.q, w.dq, energy};
+  w.tail_bounds_current = false;
   double lowest = INF;
   for (int d = 0; d < m; ++d) {
     const Constraint& constraint = constraints_[dsm_index_[d]];
     double margin;
-    if (terminal_margin(constraint, terminal, margin)) running_[d] = margin;
-    terms[d] = constraint.kappa * running_[d];
+    if (terminal_margin(w, constraint, terminal, margin)) w.running[d] = margin;
+    terms[d] = constraint.kappa * w.running[d];
     lowest = d == 0 ? terms[d] : std::min(lowest, terms[d]);
   }
   result.delta = lowest > 0.0 ? lowest : 0.0;  // eq. (43)
@@ -752,13 +792,100 @@ double Kernel::safeguard(const Vec& q, const Vec& dq, const Vec& q_v, const Vec&
     }
     if (admissible && field_points_on(candidate_, q_r, step)) {
       ++predictions;
-      // The rollout stops at the first step where a margin is <= 0: Delta is then 0 (exact).
-      const DsmResult result = dsm(q, dq, candidate_q_, true, true, terms_scratch_.data());
-      if (result.delta > 0.0) return fraction;
+      if (acceptance_rollout(q, dq).delta > 0.0) return fraction;
     }
     fraction *= 0.5;
   }
   return 0.0;
+}
+
+DsmResult Kernel::acceptance_rollout(const Vec& q, const Vec& dq) {
+  // The rollout stops at the first step where a margin is <= 0: Delta is then 0 (exact).
+  DsmResult result;
+  if (take_speculation(result, terms_scratch_.data())) return result;
+  return dsm(rollout_, q, dq, candidate_q_, true, true, terms_scratch_.data(), nullptr);
+}
+
+// --- the speculative acceptance rollout (issue 23) -----------------------------------------------
+//
+// When rho_rep = 0 at q_v, the safeguard's first candidate, if the full step lands on q_r, is
+// q_r + (T_s Delta) rho_rep = q_r whatever Delta is (candidate()). Its acceptance rollout, from
+// the same (q, dq), can then start on the worker thread right after the navigation field, while
+// the main prediction runs. The safeguard takes the result for its first acceptance rollout
+// only if that rollout's candidate is bitwise q_r (the same inputs, the same operations: the same
+// result); otherwise it is discarded. Either way the tick returns the sequential kernel's values.
+
+void Kernel::start_speculation(const Vec& q, const Vec& dq, const Vec& q_r) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    speculative_q_ = q;  // sizes preallocated: no allocation
+    speculative_dq_ = dq;
+    speculative_q_v_ = q_r;
+    speculative_cancel_.store(false, std::memory_order_relaxed);
+    state_ = SpeculationState::requested;
+  }
+  speculation_open_ = true;
+  wake_.notify_one();
+}
+
+bool Kernel::take_speculation(DsmResult& result, double* terms) {
+  if (!speculation_open_) return false;
+  const bool same = candidate_q_.size() == speculative_q_v_.size() &&
+                    std::memcmp(candidate_q_.data(), speculative_q_v_.data(), sizeof(double) * n_) == 0;
+  if (!same) {  // another candidate is tested first: the speculation cannot serve this tick
+    discard_speculation();
+    return false;
+  }
+  speculation_open_ = false;
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (state_ == SpeculationState::requested) {  // the worker has not begun: run it here instead
+    state_ = SpeculationState::idle;
+    ++speculative_unstarted_;
+    return false;
+  }
+  finished_.wait(lock, [&] { return state_ == SpeculationState::done; });
+  state_ = SpeculationState::idle;
+  if (speculative_failed_) return false;  // rerun here, where its exception reaches the caller
+  result = speculative_result_;
+  for (int d = 0; d < n_dsm(); ++d) terms[d] = speculative_terms_[d];
+  ++speculative_used_;
+  return true;
+}
+
+void Kernel::discard_speculation() {
+  if (!speculation_open_) return;
+  speculation_open_ = false;
+  ++speculative_discarded_;
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (state_ == SpeculationState::requested) {
+    state_ = SpeculationState::idle;
+    return;
+  }
+  speculative_cancel_.store(true, std::memory_order_relaxed);
+  // Waited for: the rollout reads the obstacles, which the caller may move once the tick returns.
+  finished_.wait(lock, [&] { return state_ == SpeculationState::done; });
+  state_ = SpeculationState::idle;
+}
+
+void Kernel::speculation_worker() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    wake_.wait(lock, [&] { return stop_ || state_ == SpeculationState::requested; });
+    if (stop_) return;
+    state_ = SpeculationState::running;
+    lock.unlock();
+    bool failed = false;
+    try {
+      speculative_result_ = dsm(speculative_rollout_, speculative_q_, speculative_dq_, speculative_q_v_, true, true,
+                                speculative_terms_.data(), nullptr);
+    } catch (...) {
+      failed = true;
+    }
+    lock.lock();
+    speculative_failed_ = failed;
+    state_ = SpeculationState::done;
+    finished_.notify_one();
+  }
 }
 
 Kernel::TickResult Kernel::tick(const Vec& q, const Vec& dq, const Vec& q_v, const Vec& q_r, Vec& q_v_out,
@@ -766,7 +893,11 @@ Kernel::TickResult Kernel::tick(const Vec& q, const Vec& dq, const Vec& q_v, con
   const auto start = Clock::now();
   navigation(q_v, q_r, rho_att, rho_rep);
   const auto after_nf = Clock::now();
-  const DsmResult main = dsm(q, dq, q_v, false, false, terms);
+  // With rho_rep = 0 the full step's candidate is q_r whatever Delta is: its acceptance rollout
+  // runs on the worker thread during the main prediction (see start_speculation).
+  if (worker_.joinable() && parameters_.safeguarded && (rho_rep.array() == 0.0).all())
+    start_speculation(q, dq, q_r);
+  const DsmResult main = dsm(rollout_, q, dq, q_v, false, false, terms, nullptr);
   const auto after_dsm = Clock::now();
   TickResult result{main.delta, 0.0, 1, main.valid};
   q_v_out = q_v;
@@ -785,6 +916,7 @@ Kernel::TickResult Kernel::tick(const Vec& q, const Vec& dq, const Vec& q_v, con
       if (result.fraction > 0.0) q_v_out = candidate_q_;
     }
   }
+  discard_speculation();  // if unused: no rollout outlives its tick
   const auto end = Clock::now();
   times.nf = ms_between(start, after_nf);
   times.prediction = ms_between(after_nf, after_dsm);  // the margins are fused into the rollout
@@ -797,17 +929,18 @@ Kernel::TickResult Kernel::tick(const Vec& q, const Vec& dq, const Vec& q_v, con
 
 double Kernel::bare_rollout(const Vec& q, const Vec& dq, const Vec& q_v, int steps, double dt) {
   // The machine's floor: `steps` symplectic-Euler steps of bare Pinocchio calls (gravity + aba).
-  qk_ = q;
-  dqk_ = dq;
+  RolloutWorkspace& w = rollout_;
+  w.q = q;
+  w.dq = dq;
   const Vec& kp = parameters_.kp;
   const Vec& kd = parameters_.kd;
   const auto start = Clock::now();
   for (int k = 0; k < steps; ++k) {
-    const Vec& g = pinocchio::computeGeneralizedGravity(model_, data_, qk_);
-    tau_ = kp.cwiseProduct(q_v - qk_) - kd.cwiseProduct(dqk_) + g;
-    pinocchio::aba(model_, data_, qk_, dqk_, tau_, pinocchio::Convention::WORLD);
-    dqk_ = data_.ddq * dt + dqk_;
-    qk_ = dqk_ * dt + qk_;
+    const Vec& g = pinocchio::computeGeneralizedGravity(model_, w.data, w.q);
+    w.tau = kp.cwiseProduct(q_v - w.q) - kd.cwiseProduct(w.dq) + g;
+    pinocchio::aba(model_, w.data, w.q, w.dq, w.tau, pinocchio::Convention::WORLD);
+    w.dq = w.data.ddq * dt + w.dq;
+    w.q = w.dq * dt + w.q;
   }
   return ms_between(start, Clock::now());
 }

@@ -12,6 +12,12 @@
 // and a tick after the first never adds to it (tests/erg/test_native.py). The linearised tail of
 // the speed terminal set uses Eigen matrices of bounded size (at most 2 x 7 states), which live
 // on the stack: no heap allocation either.
+//
+// A rollout writes only its RolloutWorkspace (its Pinocchio data, its states, its running margins,
+// its linearised tail), so two rollouts can run at once on two workspaces. The safeguard's
+// acceptance rollout of q_r runs on a second workspace, on a worker thread the kernel starts when
+// it is built, while the main prediction runs (`speculative_safeguard`, see Kernel::tick); the
+// results are bitwise those of the sequential kernel (tests/erg/test_speculative.py).
 #pragma once
 
 #include <pinocchio/multibody/data.hpp>
@@ -22,9 +28,13 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <atomic>
 #include <complex>
+#include <condition_variable>
 #include <deque>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <variant>
 #include <vector>
 
@@ -148,6 +158,10 @@ struct KernelParameters {
   int safeguard_steps = 200;
   bool safeguarded = true;
   int max_halvings = 10;
+  // Run the safeguard's acceptance rollout of q_r on a second thread, concurrently with the main
+  // prediction, when rho_rep = 0 (then the full step's candidate is q_r whatever Delta is); its
+  // result is used only for a candidate bitwise equal to q_r, so the tick is the sequential one.
+  bool speculative_safeguard = true;
 };
 
 // One configuration q (ergsim.robot.model.Configuration): points always, the rest on demand.
@@ -208,9 +222,35 @@ struct TailWorkspace {
   Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;
 };
 
+// What one rollout (Kernel::dsm) writes: two rollouts on two workspaces can run at once.
+struct RolloutWorkspace {
+  Data data;                // the rollout's dynamics: g(q_k), aba, the kinetic energy
+  Data config_data;         // the terminal sets' kinematics at q_v and the tail's modes
+  Configuration terminal;   // q_v's body points (the terminal clearance set)
+  Matrix3X points;          // the body points of state k, m
+  Vec q, dq, ddq, tau;      // q_k (rad), dq_k (rad/s), ddq_k (rad/s^2), tau_{k+1} (Nm)
+  Vec offset;               // q_v - q_N, rad
+  Vec running;              // each DSM constraint's least margin so far
+  Vec clearances;           // one obstacle's clearances, m
+  TailWorkspace tail;
+  // tail_bounds holds the bounds of the current horizon's end (tail_bounds_ok whether they are
+  // finite); the speed and torque sets share them within one dsm() call.
+  Vec tail_bounds;
+  bool tail_bounds_current = false, tail_bounds_ok = false;
+  // Set by the main thread when a speculative rollout's result will not be used: the rollout
+  // stops at its next step (its result is then meaningless and discarded). Null for the main one.
+  const std::atomic<bool>* cancel = nullptr;
+};
+
 class Kernel {
  public:
   explicit Kernel(const KernelParameters& parameters);
+  ~Kernel();
+  // The worker thread holds `this`: a kernel is neither copied nor moved.
+  Kernel(const Kernel&) = delete;
+  Kernel& operator=(const Kernel&) = delete;
+  Kernel(Kernel&&) = delete;
+  Kernel& operator=(Kernel&&) = delete;
 
   int nq() const { return n_; }
   int n_points() const { return n_points_; }
@@ -251,6 +291,12 @@ class Kernel {
   Trajectory make_trajectory(bool safeguard) const;
 
   long workspace_allocations() const { return allocations_; }
+  // Ticks whose acceptance rollout of q_r came from the second thread; ticks that started one
+  // and did not use it (the safeguard tested another candidate first, or none); ticks that
+  // needed it before the worker had begun it (the main thread ran it itself).
+  long speculative_used() const { return speculative_used_; }
+  long speculative_discarded() const { return speculative_discarded_; }
+  long speculative_unstarted() const { return speculative_unstarted_; }
   // A 100-step (or `steps`) rollout of bare Pinocchio calls, gravity + aba per step: the floor.
   double bare_rollout(const Vec& q, const Vec& dq, const Vec& q_v, int steps, double dt);
 
@@ -273,7 +319,11 @@ class Kernel {
     double energy;  // V(q_N, dq_N, q_v), eq. (42), J
   };
 
-  void configure(Configuration& config, const Vec& q);
+  void configure(Configuration& config, const Vec& q, Data& data);
+  void configure(Configuration& config, const Vec& q) { configure(config, q, config_data_); }
+  void allocate(RolloutWorkspace& workspace);
+  DsmResult dsm(RolloutWorkspace& w, const Vec& q, const Vec& dq, const Vec& q_v, bool safeguard, bool stop_at_zero,
+                double* terms, Trajectory* trajectory);
   void need_jacobians(Configuration& config);
   void need_gravity(Configuration& config);
   void repulsion(Configuration& config, Vec& total);
@@ -282,14 +332,15 @@ class Kernel {
                       const Matrix3X& directions, Vec& total);
   void unit_joint_direction(const Matrix3X& jacobian, const Vec3& direction, double eta, Vec& out);
   // A constraint's margin at one step of the horizon; false for the terminal kinds (no margin there).
-  bool step_margin(const Constraint& c, const StepState& s, double& margin);
+  bool step_margin(RolloutWorkspace& w, const Constraint& c, const StepState& s, double& margin);
   // A terminal kind's margin at the horizon's end; false for the others.
-  bool terminal_margin(const Constraint& c, const TerminalState& s, double& margin);
+  bool terminal_margin(RolloutWorkspace& w, const Constraint& c, const TerminalState& s, double& margin);
   // tail_bounds at the horizon's end, computed once per dsm() call; false if not finite.
-  bool current_tail_bounds(const TerminalState& s);
+  bool current_tail_bounds(RolloutWorkspace& w, const TerminalState& s);
+  bool tail_bounds(RolloutWorkspace& w, const Vec& q_v, const Vec& q, const Vec& dq, double* out);
   double steady_state_margin(const Constraint& c, Configuration& config);
-  double gamma(const TerminalClearance& c, const Matrix3X& points);
-  bool tail_modes(const Vec& q_v);
+  double gamma(const TerminalClearance& c, const Matrix3X& points, double* clearances);
+  bool tail_modes(RolloutWorkspace& w, const Vec& q_v);
   bool field_points_on(Configuration& config, const Vec& q_r, const Vec& step);
   // T_s Delta rho (Governor._full_step); `lands` says whether the attraction part reaches q_r.
   void full_step(const Vec& q_v, const Vec& q_r, double delta, const Vec& rho_rep, Vec& step, bool& lands);
@@ -299,12 +350,22 @@ class Kernel {
                  const Vec& rho_rep, Vec& out);
   double safeguard(const Vec& q, const Vec& dq, const Vec& q_v, const Vec& q_r, const Vec& step, bool lands,
                    double reach, const Vec& rho_rep, int& predictions);
+  // The safeguard's acceptance rollout of `candidate_q_` from (q, dq): the speculative one's
+  // result if it was for a bitwise equal candidate, else computed here.
+  DsmResult acceptance_rollout(const Vec& q, const Vec& dq);
+  // The speculative acceptance rollout (the worker thread's): started for q_v = q_r, used at most
+  // once, discarded (cancelled, then waited for) otherwise; every tick ends it before it returns,
+  // as the obstacles it reads may move between ticks.
+  void start_speculation(const Vec& q, const Vec& dq, const Vec& q_r);
+  bool take_speculation(DsmResult& result, double* terms);
+  void discard_speculation();
+  void speculation_worker();
   void grow(Matrix3X& m, int cols);
   void grow(Vec& v, int size);
 
   KernelParameters parameters_;
   Model model_;
-  Data data_, config_data_;
+  Data config_data_;  // the navigation field's and the safeguard's configurations
   int n_, n_points_;
   double dt_[2];
   int steps_[2];
@@ -314,19 +375,34 @@ class Kernel {
   std::vector<Constraint> constraints_;
   std::vector<int> dsm_index_;
 
-  // workspaces
+  // workspaces of the main thread
   Configuration config_, candidate_;
-  Matrix3X step_points_, directions_;
-  Vec scratch_, scratch_lam_, scratch_amp_, tau_, qk_, dqk_, ddq_, work_n_, work_n2_, step_, candidate_q_, rep_part_;
-  Vec field_att_, field_rep_, running_, current_margins_, candidate_margins_, terms_scratch_, tail_bounds_;
+  Matrix3X directions_;
+  Vec scratch_, scratch_lam_, scratch_amp_, work_n_, work_n2_, step_, candidate_q_, rep_part_;
+  Vec field_att_, field_rep_, current_margins_, candidate_margins_, terms_scratch_;
   Eigen::Matrix<double, 6, Eigen::Dynamic> joint_jacobian_;
   Matrix3X interpolated_;
   Eigen::JacobiSVD<Matrix3X> svd_;
-  TailWorkspace tail_;
-  // tail_bounds_ holds the bounds of the current horizon's end (tail_bounds_ok_ whether they are
-  // finite); the speed and torque sets share them within one dsm() call.
-  bool tail_bounds_current_ = false, tail_bounds_ok_ = false;
+  RolloutWorkspace rollout_;  // the main thread's rollouts
   long allocations_ = 0;
+
+  // The speculative acceptance rollout: its workspace, inputs and result, and the worker thread
+  // (started in the constructor when the safeguard and the speculation are on, joined in the
+  // destructor). `state_` and `stop_` are guarded by `mutex_`; the inputs are written before a
+  // request and the result before `done`, both under the mutex.
+  enum class SpeculationState { idle, requested, running, done };
+  RolloutWorkspace speculative_rollout_;
+  Vec speculative_q_, speculative_dq_, speculative_q_v_, speculative_terms_;
+  DsmResult speculative_result_;
+  bool speculative_failed_ = false;  // the worker's rollout threw: the main thread reruns it
+  bool speculation_open_ = false;    // main thread: this tick's speculation is not yet used or discarded
+  std::atomic<bool> speculative_cancel_{false};
+  std::mutex mutex_;
+  std::condition_variable wake_, finished_;
+  SpeculationState state_ = SpeculationState::idle;
+  bool stop_ = false;
+  long speculative_used_ = 0, speculative_discarded_ = 0, speculative_unstarted_ = 0;
+  std::thread worker_;  // last: started once every member it reads is built
 };
 
 }  // namespace ergsim
