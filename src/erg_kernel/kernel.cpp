@@ -895,7 +895,13 @@ Kernel::TickResult Kernel::tick(const Vec& q, const Vec& dq, const Vec& q_v, con
   const auto after_nf = Clock::now();
   // With rho_rep = 0 the full step's candidate is q_r whatever Delta is: its acceptance rollout
   // runs on the worker thread during the main prediction (see start_speculation).
-  if (worker_.joinable() && parameters_.safeguarded && (rho_rep.array() == 0.0).all())
+  // Whatever ends the tick (an exception too) ends the speculation: no rollout outlives its tick.
+  struct EndSpeculation {
+    Kernel& kernel;
+    ~EndSpeculation() { kernel.discard_speculation(); }
+  } end_speculation{*this};
+  if (worker_.joinable() && parameters_.safeguarded && q.size() == n_ && dq.size() == n_ && q_r.size() == n_ &&
+      (rho_rep.array() == 0.0).all())
     start_speculation(q, dq, q_r);
   const DsmResult main = dsm(rollout_, q, dq, q_v, false, false, terms, nullptr);
   const auto after_dsm = Clock::now();
@@ -916,7 +922,7 @@ Kernel::TickResult Kernel::tick(const Vec& q, const Vec& dq, const Vec& q_v, con
       if (result.fraction > 0.0) q_v_out = candidate_q_;
     }
   }
-  discard_speculation();  // if unused: no rollout outlives its tick
+  discard_speculation();  // if unused (cancelled, waited for), before the tick's time is taken
   const auto end = Clock::now();
   times.nf = ms_between(start, after_nf);
   times.prediction = ms_between(after_nf, after_dsm);  // the margins are fused into the rollout
