@@ -172,6 +172,12 @@ def test_bench_compares_both_kernels_and_the_floor(tmp_path):
     assert any(row[:2] == ["native", "nf"] for row in rows)
     assert any(row[:2] == ["ratio", "total"] for row in rows)
     assert any(row[:3] == ["floor", "100", "steps"] for row in rows)
+    # the compiled kernel on one thread too (its speculative acceptance rollout off), its ratio
+    # to the speculative one and the speculation's counters
+    assert any(row[:4] == ["native,", "one", "thread", "nf"] for row in rows)
+    one_thread = ["native,", "one", "thread", "/", "native"]
+    assert any(row[:2] == ["ratio", "total"] and row[-5:] == one_thread for row in rows)
+    assert "used the acceptance rollout of q_r run on the second thread" in result.output
 
 
 @pytest.mark.skipif(not ERGSIM.exists(), reason="the ergsim console script is not installed next to this Python")

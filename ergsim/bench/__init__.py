@@ -11,6 +11,10 @@ not have are NaN. The layers tick at different rates (the ERG and the layers tha
 ``rates.erg``, the torque filter at ``rates.control``): :attr:`BenchResult.rate_hz`. :func:`floor_ms` measures the
 machine's floor in the same run: a 100-step rollout of bare Pinocchio calls (gravity + aba per
 step) from C++. Numbers to compare between runs on one machine, never asserted.
+
+The compiled kernel runs the safeguard's acceptance rollout of q_r on a second thread during the
+main prediction when ρ_rep = 0 (``speculative_safeguard``, :class:`~ergsim.erg.native.NativeGovernor`);
+:func:`bench_scenario` can time it with that off (one thread), and counts how often it served.
 """
 
 from __future__ import annotations
@@ -55,6 +59,12 @@ class BenchResult:
     #: Per ERG tick: the safeguard accepted the full step and it landed on q_r with ρ_rep = 0, so
     #: its acceptance rollout's input (q_r) did not depend on the prediction's Δ.
     onto_target: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    #: The compiled kernel's: whether its acceptance rollout of q_r ran on a second thread
+    #: (``speculative_safeguard``), None for the other kernels and layers.
+    speculative: bool | None = None
+    #: Its speculative rollouts over the run (``NativeGovernor.speculation``: used, discarded,
+    #: unstarted), empty for the other kernels and layers.
+    speculation: dict[str, int] = field(default_factory=dict)
 
     def stats(self, part: str) -> TickStats | None:
         """Mean, std, p50, p99 and max of ``part`` (ms); None if no tick ran or the layer has no
@@ -64,8 +74,11 @@ class BenchResult:
 
     @property
     def label(self) -> str:
-        """The ERG kernel for the ERG, else the method's name."""
-        return self.kernel if self.method == "erg" else self.method
+        """The ERG kernel for the ERG (``native, one thread`` with the speculation off), else the
+        method's name."""
+        if self.method != "erg":
+            return self.method
+        return f"{self.kernel}, one thread" if self.speculative is False else self.kernel
 
 
 class _Timings:
@@ -94,13 +107,19 @@ class _Timings:
         )
 
 
-def bench_scenario(scenario: Scenario, duration: float | None = None) -> BenchResult:
+def bench_scenario(
+    scenario: Scenario, duration: float | None = None, speculative_safeguard: bool = True
+) -> BenchResult:
     """Run ``scenario`` (for ``duration`` s, default its own) and time every tick of its safety
-    layer (``safety.method``); a ValueError for ``none`` (no layer, nothing to time)."""
+    layer (``safety.method``); a ValueError for ``none`` (no layer, nothing to time). With the
+    compiled ERG kernel, ``speculative_safeguard`` False times it on one thread (no speculative
+    acceptance rollout: the same ticks, computed one after the other)."""
     method = scenario.safety_method
     if method == "none":
         raise ValueError(f"{scenario.name}: no safety layer (safety.method none or the ERG disabled), nothing to time")
     episode = build_world(scenario).start()
+    if isinstance(episode.governor, NativeGovernor) and not speculative_safeguard:
+        episode.governor = NativeGovernor(episode.governor.reference, speculative_safeguard=False)
     timings = _Timings(episode.reference)
     with plant_for(episode) as (plant, _):
         start = time.perf_counter()
@@ -114,6 +133,9 @@ def bench_scenario(scenario: Scenario, duration: float | None = None) -> BenchRe
         scenario.name, layer.kernel_name, ticks, np.array(timings.predictions), sim_time, wall, method, rate
     )
     result.onto_target = np.array(timings.onto_target, dtype=bool)
+    if isinstance(layer, NativeGovernor):
+        result.speculative = speculative_safeguard
+        result.speculation = layer.speculation
     return result
 
 

@@ -91,27 +91,35 @@ def _ms(stats: TickStats) -> list[str]:
     return [f"{value:.3f}" for value in (stats.mean, stats.std, stats.p50, stats.p99, stats.max)]
 
 
+#: The console's layer column: wide enough for ``native, one thread``.
+LAYER_WIDTH = 20
+
+
 def layers(report: Report, plan: Sequence[tuple[int, str | None, dict[str, Scenario]]], kernels: list[str],
            duration: float | None) -> None:  # fmt: skip
     """Each scenario's safety layer timed (``plan``: (scenario index, layer, the scenario loaded
-    per kernel), validated beforehand): a line per part, the floor for the ERG, the loop's figures."""
+    per kernel), validated beforehand): a line per part, the floor for the ERG, the loop's figures.
+    With both kernels the compiled one is also timed on one thread (its speculative acceptance
+    rollout off), beside it in the same run, with the ratio and the speculation's counters."""
     report.say(
-        f"{'scenario':<28}{'layer':<12}{'part':<12}{'mean':>8}{'std':>8}{'p50':>8}{'p99':>8}{'max':>8}  ms per tick"
+        f"{'scenario':<28}{'layer':<{LAYER_WIDTH}}{'part':<12}{'mean':>8}{'std':>8}{'p50':>8}{'p99':>8}{'max':>8}"
+        "  ms per tick"
     )
     report.table("scenario", "layer", "part", "mean (ms)", "std (ms)", "p50 (ms)", "p99 (ms)", "max (ms)")
     loops: list[tuple[Any, ...]] = []
     independent: list[tuple[Any, ...]] = []
+    speculation: list[tuple[Any, ...]] = []
     for _, _, runs in plan:
         scenario = runs[kernels[0]]
         if scenario.safety_method == "none":
             continue
         chosen = kernels if scenario.safety_method == "erg" else kernels[:1]
-        _layer(report, scenario, runs, chosen, duration, loops, independent)
+        _layer(report, scenario, runs, chosen, duration, loops, independent, speculation)
         floor = floor_ms(scenario)
         if floor is not None:
             stats = TickStats.of(floor)
             report.say(
-                f"{'':<28}{'floor':<12}{'100 steps':<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
+                f"{'':<28}{'floor':<{LAYER_WIDTH}}{'100 steps':<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
                 f"{stats.p99:8.3f}{stats.max:8.3f}  bare aba + gravity rollout, C++"
             )
             report.row("", "floor", "100 steps of gravity + aba, C++", *_ms(stats))
@@ -129,6 +137,17 @@ def layers(report: Report, plan: Sequence[tuple[int, str | None, dict[str, Scena
     )
     for row in independent:
         report.row(*row)
+    if speculation:
+        report.table(
+            "scenario",
+            "kernel",
+            "ERG ticks",
+            "speculative acceptance rollout used",
+            "discarded",
+            "needed before the second thread began it",
+        )
+        for row in speculation:
+            report.row(*row)
 
 
 def _layer(
@@ -139,14 +158,21 @@ def _layer(
     duration: float | None,
     loops: list[tuple[Any, ...]],
     independent: list[tuple[Any, ...]],
+    speculation: list[tuple[Any, ...]],
 ) -> None:
-    """The lines of one scenario and layer (both kernels and their ratio for the ERG's ``both``);
-    each run's loop figures appended to ``loops``, and for the ERG its full steps onto q_r
-    (acceptance rollouts independent of Δ) to ``independent``."""
+    """The lines of one scenario and layer (both kernels and their ratio for the ERG's ``both``,
+    and the compiled kernel on one thread, its ratio to the speculative one); each run's loop
+    figures appended to ``loops``, for the ERG its full steps onto q_r (acceptance rollouts
+    independent of Δ) to ``independent`` and the compiled kernel's speculation counters to
+    ``speculation``."""
     results = {}
-    for k in kernels:
-        result = bench_scenario(runs[k], duration)
-        results[k] = result
+    # (the key of the results, the kernel, the speculation on): the one-thread row beside both
+    variants = [(k, k, True) for k in kernels]
+    if len(kernels) == 2 and runs[kernels[0]].safety_method == "erg":
+        variants.append(("one thread", "native", False))
+    for key, k, speculative in variants:
+        result = bench_scenario(runs[k], duration, speculative_safeguard=speculative)
+        results[key] = result
         if not len(result.ticks_ms["total"]):
             what = "ERG" if result.method == "erg" else result.method
             report.say(f"{scenario.name:<28}{result.label:<12}no {what} tick in {result.sim_time:g} s")
@@ -155,10 +181,10 @@ def _layer(
         for part in shown:
             stats = result.stats(part)
             assert stats is not None
-            label = scenario.name if part == shown[0] and k == kernels[0] else ""
+            label = scenario.name if part == shown[0] and key == kernels[0] else ""
             layer_label = result.label if part == shown[0] else ""
             report.say(
-                f"{label:<28}{layer_label:<12}{part:<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
+                f"{label:<28}{layer_label:<{LAYER_WIDTH}}{part:<12}{stats.mean:8.3f}{stats.std:8.3f}{stats.p50:8.3f}"
                 f"{stats.p99:8.3f}{stats.max:8.3f}"
             )
             report.row(label, layer_label, part, *_ms(stats))
@@ -181,15 +207,34 @@ def _layer(
                 f"{'':<40}{onto} ticks ({100 * onto / ticks:.0f} %) accepted a full step onto q_r with ρ_rep = 0: "
                 "their acceptance rollout did not depend on the prediction"
             )
-            independent.append((scenario.name, result.kernel, ticks, onto, f"{100 * onto / ticks:.0f} %"))
-    if len(results) == 2 and all(len(r.ticks_ms["total"]) for r in results.values()):
-        python, native = results["python"], results["native"]
-        for part in ("nf", "prediction", "safeguard", "total"):
-            fast, slow = native.stats(part), python.stats(part)
-            assert fast is not None and slow is not None
-            ratio = [a / b if b > 0 else float("nan") for a, b in ((slow.mean, fast.mean), (slow.p50, fast.p50))]
-            report.say(f"{'':<28}{'ratio':<12}{part:<12}{ratio[0]:8.1f}{'':8}{ratio[1]:8.1f}  python / native")
-            report.row("", "python / native", part, f"{ratio[0]:.1f}", "", f"{ratio[1]:.1f}", "", "")
+            if key == k:  # the same ticks as the one-thread run: counted once
+                independent.append((scenario.name, result.kernel, ticks, onto, f"{100 * onto / ticks:.0f} %"))
+        if result.speculation and result.speculative:  # (the one-thread run counts none)
+            counts = result.speculation
+            used = counts["used"]
+            report.say(
+                f"{'':<40}{used} ticks ({100 * used / ticks:.0f} %) used the acceptance rollout of q_r run on the "
+                f"second thread, {counts['discarded']} discarded it, {counts['unstarted']} needed it before "
+                "that thread began it"
+            )
+            speculation.append((scenario.name, result.label, ticks, used, counts["discarded"], counts["unstarted"]))
+    timed = all(len(r.ticks_ms["total"]) for r in results.values())
+    if {"python", "native"} <= set(results) and timed:
+        _ratios(report, results["python"], results["native"], ("nf", "prediction", "safeguard", "total"), ".1f")
+    if "one thread" in results and timed:
+        _ratios(report, results["one thread"], results["native"], ("prediction", "safeguard", "total"), ".2f")
+
+
+def _ratios(report: Report, slow_run, fast_run, parts: tuple[str, ...], digits: str) -> None:
+    """The lines and rows ``slow / fast`` of each part's mean and p50 (ratios > 1: ``fast`` is faster)."""
+    what = f"{slow_run.label} / {fast_run.label}"
+    for part in parts:
+        fast, slow = fast_run.stats(part), slow_run.stats(part)
+        assert fast is not None and slow is not None
+        ratio = [a / b if b > 0 else float("nan") for a, b in ((slow.mean, fast.mean), (slow.p50, fast.p50))]
+        cells = [format(value, digits) for value in ratio]
+        report.say(f"{'':<28}{'ratio':<{LAYER_WIDTH}}{part:<12}{cells[0]:>8}{'':8}{cells[1]:>8}  {what}")
+        report.row("", what, part, cells[0], "", cells[1], "", "")
 
 
 #: ``ergsim bench --whole``'s scenarios by default: Exp. 1 and Exp. 6 with both body models.
