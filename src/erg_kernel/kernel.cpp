@@ -900,8 +900,10 @@ Kernel::TickResult Kernel::tick(const Vec& q, const Vec& dq, const Vec& q_v, con
     Kernel& kernel;
     ~EndSpeculation() { kernel.discard_speculation(); }
   } end_speculation{*this};
+  // Not when q_v = q_r: then the full step is 0 and no candidate is tested (when to speculate
+  // only decides the time, never the result).
   if (worker_.joinable() && parameters_.safeguarded && q.size() == n_ && dq.size() == n_ && q_r.size() == n_ &&
-      (rho_rep.array() == 0.0).all())
+      (rho_rep.array() == 0.0).all() && !(q_r.array() == q_v.array()).all())
     start_speculation(q, dq, q_r);
   const DsmResult main = dsm(rollout_, q, dq, q_v, false, false, terms, nullptr);
   const auto after_dsm = Clock::now();
