@@ -65,6 +65,8 @@ class BenchResult:
     #: Its speculative rollouts over the run (``NativeGovernor.speculation``: used, discarded,
     #: unstarted), empty for the other kernels and layers.
     speculation: dict[str, int] = field(default_factory=dict)
+    #: Per ERG tick: its safeguard used the speculative acceptance rollout (compiled kernel only).
+    speculated: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     def stats(self, part: str) -> TickStats | None:
         """Mean, std, p50, p99 and max of ``part`` (ms); None if no tick ran or the layer has no
@@ -82,11 +84,14 @@ class BenchResult:
 
 
 class _Timings:
-    def __init__(self, reference=None) -> None:
+    def __init__(self, reference=None, kernel=None) -> None:
         self.ms: dict[str, list[float]] = {part: [] for part in PARTS}
         self.predictions: list[int] = []
         self.reference = reference
         self.onto_target: list[bool] = []
+        self.kernel = kernel  # the compiled kernel, whose speculation counter is read per tick
+        self.used = 0
+        self.speculated: list[bool] = []
 
     def on_control(self, tick) -> None:
         pass
@@ -96,6 +101,9 @@ class _Timings:
         for part in PARTS:
             self.ms[part].append(compute.get(part, math.nan))
         self.predictions.append(step.predictions)
+        if self.kernel is not None:
+            used, self.used = self.used, self.kernel.speculative_used
+            self.speculated.append(self.used > used)
         rho_rep = getattr(step, "rho_rep", None)
         self.onto_target.append(
             self.reference is not None
@@ -120,7 +128,8 @@ def bench_scenario(
     episode = build_world(scenario).start()
     if isinstance(episode.governor, NativeGovernor) and not speculative_safeguard:
         episode.governor = NativeGovernor(episode.governor.reference, speculative_safeguard=False)
-    timings = _Timings(episode.reference)
+    compiled = episode.governor.kernel if isinstance(episode.governor, NativeGovernor) else None
+    timings = _Timings(episode.reference, compiled)
     with plant_for(episode) as (plant, _):
         start = time.perf_counter()
         run_episode(episode, plant, observers=(timings,), duration=duration)
@@ -136,6 +145,7 @@ def bench_scenario(
     if isinstance(layer, NativeGovernor):
         result.speculative = speculative_safeguard
         result.speculation = layer.speculation
+        result.speculated = np.array(timings.speculated, dtype=bool)
     return result
 
 

@@ -223,6 +223,23 @@ def _layer(
         _ratios(report, results["python"], results["native"], ("nf", "prediction", "safeguard", "total"), ".1f")
     if "one thread" in results and timed:
         _ratios(report, results["one thread"], results["native"], ("prediction", "safeguard", "total"), ".2f")
+        _speculated_ticks(report, results["native"], results["one thread"])
+
+
+def _speculated_ticks(report: Report, speculative, one_thread) -> None:
+    """The ticks whose safeguard used the speculative rollout, timed with it and on one thread:
+    the same ticks (both runs compute them bit for bit alike), so their totals compare tick by tick."""
+    used = speculative.speculated
+    if len(used) != len(one_thread.ticks_ms["total"]) or not used.any():
+        return
+    with_it = TickStats.of(speculative.ticks_ms["total"][used])
+    without = TickStats.of(one_thread.ticks_ms["total"][used])
+    report.say(
+        f"{'':<40}the {int(used.sum())} ticks that used it: total p50 {with_it.p50:.3f} ms (mean {with_it.mean:.3f}), "
+        f"the same ticks on one thread p50 {without.p50:.3f} ms (mean {without.mean:.3f})"
+    )
+    report.row("", "native, its speculated ticks", "total", *_ms(with_it))
+    report.row("", "native, one thread, the same ticks", "total", *_ms(without))
 
 
 def _ratios(report: Report, slow_run, fast_run, parts: tuple[str, ...], digits: str) -> None:
