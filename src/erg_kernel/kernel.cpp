@@ -822,6 +822,7 @@ void Kernel::start_speculation(const Vec& q, const Vec& dq, const Vec& q_r) {
     speculative_dq_ = dq;
     speculative_q_v_ = q_r;
     speculative_cancel_.store(false, std::memory_order_relaxed);
+    speculative_done_.store(false, std::memory_order_relaxed);
     state_ = SpeculationState::requested;
   }
   speculation_open_ = true;
@@ -843,7 +844,7 @@ bool Kernel::take_speculation(DsmResult& result, double* terms) {
     ++speculative_unstarted_;
     return false;
   }
-  finished_.wait(lock, [&] { return state_ == SpeculationState::done; });
+  wait_for_speculation(lock);
   state_ = SpeculationState::idle;
   if (speculative_failed_) return false;  // rerun here, where its exception reaches the caller
   result = speculative_result_;
@@ -863,8 +864,17 @@ void Kernel::discard_speculation() {
   }
   speculative_cancel_.store(true, std::memory_order_relaxed);
   // Waited for: the rollout reads the obstacles, which the caller may move once the tick returns.
-  finished_.wait(lock, [&] { return state_ == SpeculationState::done; });
+  wait_for_speculation(lock);
   state_ = SpeculationState::idle;
+}
+
+void Kernel::wait_for_speculation(std::unique_lock<std::mutex>& lock) {
+  if (state_ == SpeculationState::done) return;
+  lock.unlock();
+  const auto until = Clock::now() + std::chrono::microseconds(2000);
+  while (!speculative_done_.load(std::memory_order_acquire) && Clock::now() < until) std::this_thread::yield();
+  lock.lock();
+  finished_.wait(lock, [&] { return state_ == SpeculationState::done; });
 }
 
 void Kernel::speculation_worker() {
@@ -884,6 +894,7 @@ void Kernel::speculation_worker() {
     lock.lock();
     speculative_failed_ = failed;
     state_ = SpeculationState::done;
+    speculative_done_.store(true, std::memory_order_release);
     finished_.notify_one();
   }
 }

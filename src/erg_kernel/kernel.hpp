@@ -359,6 +359,10 @@ class Kernel {
   void start_speculation(const Vec& q, const Vec& dq, const Vec& q_r);
   bool take_speculation(DsmResult& result, double* terms);
   void discard_speculation();
+  // Waits (the mutex held by `lock`) until the worker's rollout is done: first a short spin that
+  // yields the processor (waking a sleeping thread costs tens of microseconds on a virtual
+  // machine, a tenth of a rollout), then on the condition variable.
+  void wait_for_speculation(std::unique_lock<std::mutex>& lock);
   void speculation_worker();
   void grow(Matrix3X& m, int cols);
   void grow(Vec& v, int size);
@@ -397,6 +401,7 @@ class Kernel {
   bool speculative_failed_ = false;  // the worker's rollout threw: the main thread reruns it
   bool speculation_open_ = false;    // main thread: this tick's speculation is not yet used or discarded
   std::atomic<bool> speculative_cancel_{false};
+  std::atomic<bool> speculative_done_{false};  // state_ == done, readable without the mutex
   std::mutex mutex_;
   std::condition_variable wake_, finished_;
   SpeculationState state_ = SpeculationState::idle;
