@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import itertools
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Annotated, Any, Literal, get_args
@@ -73,6 +74,13 @@ def suggest(word: str, candidates: Sequence[str]) -> str:
         options = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
         return f"; did you mean {options}?"
     return "; expected one of: " + listing(candidates, quote=False) if candidates else ""
+
+
+def increasing(items: Sequence[Any], key: str, what: str) -> Iterator[tuple[KeyPath, str]]:
+    """A rule: the times ``t`` of the ``items`` of ``key`` increase strictly (``what`` names them)."""
+    for i, (before, item) in enumerate(itertools.pairwise(items), 1):
+        if not item.t > before.t:
+            yield (key, i, "t"), f"{what} must increase strictly: {fmt(item.t)} follows {fmt(before.t)}"
 
 
 def frozen_array(values: Sequence[float] | np.ndarray) -> np.ndarray:

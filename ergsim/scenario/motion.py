@@ -35,8 +35,8 @@ from ergsim.keys import (
     Text,
     Vector,
     fail,
-    fmt,
     frozen_array,
+    increasing,
     key,
     spec,
 )
@@ -361,6 +361,4 @@ class PoseReferenceSpec(Spec):
         elif self.keyframes is not None:
             if not self.keyframes:
                 yield ("keyframes",), "expected at least one keyframe"
-            for i, (before, frame) in enumerate(zip(self.keyframes, self.keyframes[1:], strict=False), 1):
-                if not frame.t > before.t:
-                    yield ("keyframes", i, "t"), f"times must increase strictly: {fmt(frame.t)} follows {fmt(before.t)}"
+            yield from increasing(self.keyframes, "keyframes", "times")

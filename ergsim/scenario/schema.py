@@ -1,10 +1,7 @@
-"""The scenario's sections as pydantic models. SI units, angles in rad.
+"""The scenario's sections as pydantic models (:mod:`ergsim.keys`). SI units, angles in rad.
 
-Each section is a frozen pydantic dataclass (:mod:`ergsim.keys`) whose fields are its keys,
-each declared once with its type, default, bounds and description; a rule across the keys of
-one section (q_min < q_max, step times) is its ``rules`` method. What reads several sections or
-builds the library's objects is :mod:`ergsim.scenario.semantic`; ``expect`` is
-:mod:`ergsim.scenario.expect`.
+A rule across the keys of one section is its ``rules`` method; what reads several sections is
+:mod:`ergsim.scenario.semantic`, ``expect`` is :mod:`ergsim.scenario.expect`.
 """
 
 from __future__ import annotations
@@ -37,6 +34,7 @@ from ergsim.keys import (
     fail,
     fmt,
     frozen_array,
+    increasing,
     key,
     optional,
     show,
@@ -81,8 +79,7 @@ JointAngles = Annotated[Joints, pydantic.AfterValidator(_in_radians)]
 
 @spec
 class Rates(Spec):
-    """Loop rates (Hz): PD+g control and plant, ERG update, perception; control is a whole
-    multiple of the others (the loop runs them every n-th control tick)."""
+    """Loop rates (Hz); control is a whole multiple of the others (they run every n-th control tick)."""
 
     control: Number(gt=0, lt=1e6, why=" (a run steps the plant once per control tick)") = key(
         "Hz, PD+g control and plant", 1000.0
@@ -177,8 +174,7 @@ LinkRadii = Annotated[
 
 @spec
 class RobotBody(Spec):
-    """Which Panda is built (:func:`ergsim.build.build_description`) and the ERG's model of its
-    body (:mod:`ergsim.robot.body`)."""
+    """Which Panda is built (:func:`ergsim.build.build_description`), the ERG's model of its body."""
 
     hand: Flag = key("whether the Franka Hand is mounted", False, kw_only=True)
     payload: PayloadSpec | None = key("a mass at the flange (null: none)", None, kw_only=True)
@@ -225,9 +221,8 @@ class RobotSpec(RobotBody):
 
 @spec
 class TermSpec(Spec):
-    """One ERG term (its NF part and DSM part). A disabled term may leave its parameters out
-    (None); so may every term of a disabled ERG. Each term takes ``enabled``, ``kappa`` and, for
-    some, more keys (:data:`TERM_KEYS`)."""
+    """One ERG term (its NF and DSM parts), with the keys of :data:`TERM_KEYS`; a disabled term
+    (or any term of a disabled ERG) may leave its parameters out (None)."""
 
     enabled: Flag = key("false: the term is dropped", True)
     kappa: Positive | None = optional("DSM gain κ")
@@ -262,35 +257,24 @@ class PredictionSpec(Spec):
     steps: Integer(ge=1, le=100_000, why=" (each ERG tick predicts them all)") = key("samples")
 
 
-@spec
-class TerminalClearanceSpec(Spec):
-    """Γ(q_v), the clearance terminal set: the arm cannot reach a static obstacle."""
-
-    kappa: Positive = key("its DSM gain", 7.5)
-
-
-@spec
-class TerminalJointRangeSpec(Spec):
-    """Γ_q(q_v), the joint-range terminal set: no joint leaves its range after the horizon."""
-
-    kappa: Positive = key("its DSM gain (it scales joules, as the terminal energy's)", 7.5)
+def _terminal_set(name: str, gain: str, kappa: float) -> Any:
+    """The section of one terminal set: its DSM gain (``gain`` says what it scales)."""
+    fields = {
+        "__module__": __name__,
+        "__annotations__": {"kappa": Positive},
+        "kappa": key(f"its DSM gain{gain}", kappa),
+    }
+    return spec(type(name, (Spec,), fields))
 
 
-@spec
-class TerminalSpeedSpec(Spec):
-    """The speed terminal set: the joint and end-effector speeds after the horizon, bounded on
-    the closed loop linearised at q_v."""
-
-    kappa: Positive = key("its DSM gain (it scales rad/s and m/s, as the joint speeds')", 70.0)
-
-
-@spec
-class TerminalTorqueSpec(Spec):
-    """The torque terminal set: the joint torques after the horizon, bounded on the closed loop
-    linearised at q_v."""
-
-    kappa: Positive = key("its DSM gain (it scales Nm, as the torques')", 9.0)
-
+#: Γ(q_v), the clearance terminal set: the arm cannot reach a static obstacle.
+TerminalClearanceSpec = _terminal_set("TerminalClearanceSpec", "", 7.5)
+#: Γ_q(q_v), the joint-range terminal set: no joint leaves its range after the horizon.
+TerminalJointRangeSpec = _terminal_set("TerminalJointRangeSpec", " (it scales joules, as the terminal energy's)", 7.5)
+#: The speed and torque terminal sets: the joint and end-effector speeds, the joint torques after
+#: the horizon, bounded on the closed loop linearised at q_v.
+TerminalSpeedSpec = _terminal_set("TerminalSpeedSpec", " (it scales rad/s and m/s, as the joint speeds')", 70.0)
+TerminalTorqueSpec = _terminal_set("TerminalTorqueSpec", " (it scales Nm, as the torques')", 9.0)
 
 TERMINAL_SETS = ("energy", "clearance", "joint_range", "speed", "torque")
 
@@ -315,8 +299,7 @@ def _term(description: str) -> Any:
 
 @spec
 class ErgSpec(Spec):
-    """The governor, eq. (12). When ``enabled`` is false the block may be partial: absent
-    values are None and absent terms are ``TermSpec(enabled=False, kappa=None)``."""
+    """The governor, eq. (12); disabled, it may be partial (absent terms: ``TermSpec(enabled=False)``)."""
 
     enabled: Flag = key("false: q_v = q_r, the raw reference goes to PD+g", True)
     update: Text(choices=("safeguarded", "literal")) = key("literal: eq. (12) as written", "safeguarded")
@@ -348,8 +331,8 @@ class ErgSpec(Spec):
     @pydantic.model_validator(mode="before")
     @classmethod
     def _demand(cls, data: Any) -> Any:
-        """Enabled, the ERG needs its parameters and every term; an enabled term its own keys.
-        Disabled, an absent term is off and nothing is demanded. A term's keys are those it takes."""
+        """Enabled, the ERG needs its parameters and every term, an enabled term its keys (those it
+        takes); disabled, an absent term is off and nothing is demanded."""
         if not isinstance(data, dict):
             return data
         on = data.get("enabled", True) is not False
@@ -408,12 +391,7 @@ class ReferenceSpec(Spec):
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if self.pose is not None and self.joint_steps:
             yield (), "give either joint_steps or pose, not both"
-        for i, (before, step) in enumerate(zip(self.joint_steps, self.joint_steps[1:], strict=False), 1):
-            if not step.t > before.t:
-                yield (
-                    ("joint_steps", i, "t"),
-                    f"step times must increase strictly: {fmt(step.t)} follows {fmt(before.t)}",
-                )
+        yield from increasing(self.joint_steps, "joint_steps", "step times")
 
 
 # --------------------------------------------------------------------------------------------
@@ -464,15 +442,13 @@ def folder_name_error(value: object) -> str | None:
 
 
 def safety_method(safety: SafetySpec, erg: ErgSpec) -> str:
-    """The safety layer that runs: ``safety.method``, or ``none`` for the default method with
-    ``erg.enabled: false``."""
+    """``safety.method``, or ``none`` for the default method with ``erg.enabled: false``."""
     return "none" if safety.method == "erg" and not erg.enabled else safety.method
 
 
 def range_promise(safety: SafetySpec, erg: ErgSpec) -> str:
     """What happens to a reference outside the joint range: the ERG stops short where its
-    joint-range term and the joint-range terminal set (docs/terminal-limits.md) hold the range
-    before and after the horizon; otherwise nothing keeps the arm from passing the limit."""
+    joint-range term and terminal set (docs/terminal-limits.md) hold it, else the arm may pass the limit."""
     method = safety_method(safety, erg)
     if method == "none":
         return "the ERG is off (erg.enabled: false), so PD+g drives the arm past the limit (a Franka reflex)"
@@ -511,17 +487,11 @@ class Document(Spec):
 
     @property
     def safety_method(self) -> str:
-        """The safety layer that runs: ``safety.method``, or ``none`` for the default method with
-        ``erg.enabled: false``."""
+        """The safety layer that runs (:func:`safety_method`)."""
         return safety_method(self.safety, self.erg)
 
-    def range_promise(self) -> str:
-        """What happens to a reference outside the joint range (:func:`range_promise`)."""
-        return range_promise(self.safety, self.erg)
-
     def plain(self, data: dict[str, Any]) -> dict[str, Any]:
-        """As :meth:`Spec.plain`, without ``plant`` when there is none (the resolved scenario of a
-        run whose plant is the model is what it was before the section existed)."""
+        """Without ``plant`` when there is none (the resolved scenario is what it was before the section existed)."""
         plain = super().plain(data)
         if plain.get("plant", True) is None:
             del plain["plant"]
@@ -530,19 +500,9 @@ class Document(Spec):
 
 @spec
 class Scenario(Document):
-    """A validated scenario.
-
-    Attributes:
-        name: names the output folder. description: free text. duration (s). seed: the only
-            source of randomness.
-        rates, robot, erg, reference, obstacles, humans, perception, plant: the sections
-            (plant None: the simulated robot is the model).
-        expect: the checks of ``ergsim run --check`` and ``ergsim replay``, in file order.
-        windows: the (from, to) times (s) of ``expect: windows:``.
-        source: the scenario file; source_text: its text (before includes).
-        resolved: the merged, overridden document with defaults filled in (plain Python data).
-        warnings: problems that do not stop the run.
-    """
+    """A validated scenario: the sections of :class:`Document`, the file (``source``) and its text
+    before includes, ``resolved``: the merged, overridden document with defaults filled in (plain
+    data), ``warnings``: problems that do not stop the run."""
 
     source: Path = pydantic.Field(None)
     source_text: str = ""
@@ -551,6 +511,7 @@ class Scenario(Document):
 
     @property
     def windows(self) -> tuple[tuple[float, float], ...]:
+        """The (from, to) times (s) of ``expect: windows:``."""
         return getattr(self.expect, "windows", ())
 
     @property
@@ -564,10 +525,8 @@ class Scenario(Document):
         return (*(o.name for o in self.obstacles.all), *self.perceived_names)
 
     def resolved_yaml(self) -> str:
-        """``resolved`` as YAML (safe dumper, keys in declaration order, vectors on one line),
-        headed by ``include: []``: it is whole, so loading it again gives an equal scenario
-        (without that line the default configuration would be merged underneath).
-        """
+        """``resolved`` as YAML (vectors on one line), headed by ``include: []``: it is whole, so
+        loading it again gives an equal scenario (the default configuration is not merged underneath)."""
         text = yaml.dump(self.resolved, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
         return "include: []    # the resolved scenario: every key is here\n" + text
 
@@ -584,10 +543,8 @@ _Dumper.add_representer(list, _Dumper.represent_list)
 
 
 def robot_body(robot: object, source: str) -> tuple[bool, PayloadSpec | None]:
-    """``hand`` and ``payload`` of the ``robot`` mapping of a resolved scenario (e.g. the one a
-    run log holds), read with the schema's keys and defaults into what :attr:`RobotSpec.hand` and
-    :attr:`RobotSpec.payload` would be; the other keys are not read. Raises ScenarioError, citing
-    ``source`` as the file, if either is invalid."""
+    """``hand`` and ``payload`` of the ``robot`` mapping of a resolved scenario (a run log's), as
+    :class:`RobotSpec` reads them. Raises ScenarioError, citing ``source`` as the file, if invalid."""
     report = Report({(): (source, None)})
     if not isinstance(robot, dict):
         report.error(("robot",), f"expected a mapping, got {show(robot)}")
