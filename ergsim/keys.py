@@ -1,16 +1,11 @@
 """The keys of ergsim's YAML files as plain pydantic v2 types, and the messages of their errors.
 
-A section of a file is a frozen pydantic dataclass deriving from :class:`Spec` (decorate it
-with :data:`spec`): unknown keys forbidden, each key one field declared once with a type from
-here (strict: a string is not a number, a boolean not an integer; its bounds are pydantic's
-``Field`` constraints) and :func:`key` (its description, unit first, and its default). A rule
-across the keys of one section is its :meth:`Spec.rules`, run by pydantic after the keys are
-valid. Objects built in code are validated as loaded ones are.
-
-:func:`problems` turns a :class:`pydantic.ValidationError` into (key path, message) pairs as
-users read them (``must be > 0, got -0.1``, ``unknown key 'kapa'; did you mean 'kappa'?``).
-This module imports nothing of ergsim but its messages' helpers, so that the obstacle kinds
-can declare their scenario entries with it.
+A section is a frozen pydantic dataclass deriving from :class:`Spec` (decorated with
+:data:`spec`): unknown keys forbidden, each key a field with a strict type from here and
+:func:`key` (its description, unit first, and default); a rule across its keys is
+:meth:`Spec.rules`. :func:`problems` turns a :class:`pydantic.ValidationError` into (key path,
+message) pairs as users read them. Only ergsim's message helpers are imported, so that the
+obstacle kinds can declare their scenario entries with it.
 """
 
 from __future__ import annotations
@@ -41,8 +36,7 @@ spec = pydantic.dataclasses.dataclass(frozen=True, eq=False, config=pydantic.Con
 
 
 def show(value: object) -> str:
-    """A value as a message quotes it: YAML spelling for null and booleans, lists and mappings by
-    their kind, anything else as :func:`ergsim.errors.excerpt` quotes it."""
+    """A value as a message quotes it: null and booleans as YAML, lists and mappings by their kind."""
     if value is None:
         return "null"
     if isinstance(value, bool):
@@ -108,8 +102,7 @@ class Why:
 
 
 def Number(*, gt: float | None = None, ge: float | None = None, lt: float | None = None, why: str = "") -> Any:
-    """A finite number (a float; an integer is one, a boolean is not) above ``gt``, at least
-    ``ge``, below ``lt`` (``why`` says why)."""
+    """A finite number (an integer is one, a boolean is not) within the bounds (``why`` says why)."""
     return Annotated[float, Strict(), Field(gt=gt, ge=ge, lt=lt, allow_inf_nan=False), Why(why)]
 
 
@@ -119,12 +112,11 @@ NonNegative = Number(ge=0)
 
 
 def Integer(*, ge: int | None = None, le: int | None = None, why: str = "") -> Any:
-    """A whole number (not a float or a boolean), at least ``ge``, at most ``le`` (``why`` says why)."""
+    """A whole number (not a float or a boolean) within the bounds (``why`` says why)."""
     return Annotated[int, Strict(), Field(ge=ge, le=le), Why(why)]
 
 
 Flag = Annotated[bool, Strict()]
-"""``true`` or ``false``."""
 
 
 def Text(*, choices: Sequence[str] = (), pattern: str | None = None, why: str = "") -> Any:
@@ -155,8 +147,7 @@ def _length(lengths: tuple[int, ...]) -> Callable[[list], np.ndarray]:
 
 
 def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float | None = None) -> Any:
-    """A list of finite numbers of a given length (or one of several), as a read-only float array
-    (written back as a list); ``gt``, ``ge`` bound every entry."""
+    """A list of finite numbers of a length (or one of several) as a read-only array, entries bounded."""
     lengths = (length,) if isinstance(length, int) else tuple(length)
     item = Annotated[float, Strict(), Field(gt=gt, ge=ge, allow_inf_nan=False)]
     return Annotated[
@@ -196,18 +187,15 @@ REQUIRED: Any = object()
 
 
 def key(description: str, default: Any = REQUIRED, *, hint: str = "", **kw: Any) -> Any:
-    """A key of a section: its ``description`` (unit first: "m, static margin δ") and ``default``
-    (absent: required; ``None``: optional, and left out of the resolved document when absent);
-    a required key's "missing" message ends with ``hint``; ``kw``: more of pydantic's ``Field``."""
+    """A key: its ``description`` (unit first: "m, static margin δ"), ``default`` (absent: required,
+    its "missing" message ending with ``hint``; None: optional) and more of pydantic's ``Field``."""
     if default is REQUIRED:
         return Field(description=description, json_schema_extra={"hint": hint} if hint else None, **kw)
     return Field(default, description=description, validate_default=default is not None, **kw)
 
 
 def optional(description: str, *, hint: str = "", **kw: Any) -> Any:
-    """A key required only when its section is switched on (``enabled``; the section's before
-    validator puts :data:`MISSING` in its place then): None when absent, left out of the resolved
-    document."""
+    """A key required only when its section is on (its before validator puts :data:`MISSING` there)."""
     return Field(None, description=description, json_schema_extra={"hint": hint, "demanded": True}, **kw)
 
 
@@ -221,8 +209,7 @@ def equal(a: object, b: object) -> bool:
 
 
 class Spec:
-    """The base of every section (decorate with :data:`spec`): equality by value, its rules, its
-    plain form for the resolved document (absent optional keys left out)."""
+    """The base of every section (decorate with :data:`spec`): equality by value, rules, plain form."""
 
     __hash__ = None  # type: ignore[assignment]
 
@@ -232,7 +219,7 @@ class Spec:
         return all(equal(getattr(self, f.name), getattr(other, f.name)) for f in dataclasses.fields(self))  # type: ignore[arg-type]
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
-        """What is wrong across the keys of this section (all valid by now), at key paths below it."""
+        """What is wrong across the (valid) keys of this section, at key paths below it."""
         return iter(())
 
     @pydantic.model_validator(mode="after")
@@ -241,8 +228,7 @@ class Spec:
         return self if not found else reject([(path, message, 2) for path, message in found])
 
     def plain(self, data: dict[str, Any]) -> dict[str, Any]:
-        """This section in the resolved document, from pydantic's ``data``: absent keys that do not
-        accept null are left out."""
+        """This section in the resolved document: absent keys that do not accept null left out."""
         fields = type(self).__pydantic_fields__
 
         def null(info: Any) -> bool:
@@ -268,8 +254,7 @@ MISSING = Missing()
 
 
 class NotTaken:
-    """Stands in for a key that its place does not take (of a section shared by several keys,
-    the ERG's terms): its error says it is unknown, with the keys it does take."""
+    """Stands in for a key its place does not take (an ERG term's): its error names those it takes."""
 
     def __init__(self, names: Sequence[str]) -> None:
         self.names = list(names)
@@ -291,9 +276,8 @@ def reject(problems: list[tuple[KeyPath, str, int]]) -> Any:
 
 
 def validate(annotation: Any, data: Any) -> tuple[Any, list[tuple[KeyPath, str, int]]]:
-    """``data`` validated as ``annotation``: (the value or None, every problem as (key path,
-    message, rank)). The rank orders the problems of one place as users read them: unknown keys
-    (0, a section's before those inside it), then bad values (1), then the rules across keys (2)."""
+    """(``data`` validated as ``annotation`` or None, its problems as (key path, message, rank)).
+    The rank orders them: unknown keys (0, outer first), bad values (1), rules across keys (2)."""
     try:
         return _adapter(annotation).validate_python(data), []
     except ValidationError as error:
@@ -392,8 +376,7 @@ def _metadata(where: Any) -> list[Any]:
 
 
 def field_at(root: Any, loc: KeyPath, section: bool = False) -> tuple[Any, Any, int | None]:
-    """(the section, the field, the list index after it) that ``loc`` points at below ``root``;
-    ``section``: the section ``loc`` itself is (its field None)."""
+    """(section, field, list index after it) at ``loc`` below ``root``; ``section``: the one ``loc`` is."""
     cls, info, index = section_of(root), None, None
     for part in loc:
         if isinstance(part, int):
@@ -430,8 +413,7 @@ _ATOM = re.compile(r"([A-Za-z1]+)[²³]?")
 
 
 def describe_key(root: type, path: KeyPath) -> str | None:
-    """The description of the key at ``path`` below the section ``root`` (list indices are
-    skipped), as declared with :func:`key`; None if there is no such key."""
+    """The description of the key at ``path`` below the section ``root``; None if there is none."""
     if not path or not any(isinstance(p, str) for p in path):
         return None
     _, info, _ = field_at(root, path)
@@ -443,8 +425,7 @@ def describe_key(root: type, path: KeyPath) -> str | None:
 
 
 def key_unit(root: type, path: KeyPath) -> str:
-    """The unit of a key (``"m"`` for ``obstacles.walls[0].zeta``): what its description says
-    before the first comma, when that is a unit; "" when it has none."""
+    """The unit of a key (``"m"``): its description before the first comma, if a unit; else ""."""
     head = (describe_key(root, path) or "").split(",", 1)[0].strip()
     atoms = [_ATOM.fullmatch(atom) for word in head.split() for atom in word.split("/")]
     return head if atoms and all(a is not None and a.group(1) in UNIT_ATOMS for a in atoms) else ""

@@ -6,9 +6,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from ergsim.errors import ErgsimError, shorten
-
-KeyPath = tuple[str | int, ...]
-"""A path into the scenario document: mapping keys (str) and list indices (int)."""
+from ergsim.keys import KeyPath, plural
 
 Location = tuple[str | None, int | None]
 """(file, 1-based line) where a key was set; the file is ``"--set"`` for command-line overrides."""
@@ -24,10 +22,7 @@ MAX_LINE = 400
 
 
 def format_key(path: Sequence[str | int]) -> str:
-    """Dotted key path with list items as ``[i]``: ``("obstacles", "walls", 0, "d")`` -> ``"obstacles.walls[0].d"``.
-
-    A key longer than 60 characters is cut (``"abc…"``), so that a path never echoes a whole file.
-    """
+    """``("obstacles", "walls", 0, "d")`` -> ``"obstacles.walls[0].d"``, each key cut at 60 characters."""
     text = ""
     for part in path:
         if isinstance(part, int):
@@ -40,17 +35,9 @@ def format_key(path: Sequence[str | int]) -> str:
 
 @dataclass(frozen=True)
 class Problem:
-    """One thing wrong (or suspicious, for a warning) in a scenario.
-
-    Attributes:
-        file: the file that set the key (after include merging, the one that supplied the final
-            value), ``"--set"`` for a command-line override, None if unknown.
-        line: 1-based line of the key in ``file``, None if unknown.
-        key: dotted key path, list items as ``[i]``: ``"obstacles.walls[0].radius"``; empty for a
-            problem with a whole file (unreadable, not YAML).
-        message: what is wrong, e.g. ``"must be > 0, got -0.1"``.
-        severity: ``"error"`` or ``"warning"``.
-    """
+    """One thing wrong (or suspicious: a warning) in a scenario: the file that set the key (the
+    one that gave the final value; ``"--set"``; None if unknown), its 1-based line, the key
+    (:func:`format_key`; empty for a whole file) and what is wrong, e.g. ``"must be > 0, got -0.1"``."""
 
     file: str | None
     line: int | None
@@ -59,11 +46,7 @@ class Problem:
     severity: str = "error"
 
     def __str__(self) -> str:
-        """``"scenarios/x.yaml:12: obstacles.walls[0].zeta: must exceed delta (0.01 m), got 0.005"``.
-
-        The line is left out when unknown. The severity is not part of it (callers prefix
-        ``error:`` or ``warning:`` as they print).
-        """
+        """``"scenarios/x.yaml:12: obstacles.walls[0].zeta: must exceed ..."`` (callers prefix the severity)."""
         parts = []
         if self.file is not None:
             parts.append(self.file if self.line is None else f"{self.file}:{self.line}")
@@ -76,14 +59,8 @@ class Problem:
 
 
 class ScenarioError(ErgsimError):
-    """A scenario could not be read or is invalid.
-
-    Attributes:
-        problems: every error found (as many as could be collected), in the order found.
-        warnings: warnings found on the way (they alone never raise).
-
-    ``str()`` gives one problem per line.
-    """
+    """A scenario could not be read or is invalid: every error found (``problems``, one per line
+    of ``str()``) and the warnings found on the way (they alone never raise)."""
 
     def __init__(self, problems: Iterable[Problem], warnings: Iterable[Problem] = ()) -> None:
         self.problems: list[Problem] = list(problems)
@@ -92,11 +69,8 @@ class ScenarioError(ErgsimError):
 
 
 class Report:
-    """Collects problems during loading and validation, citing the file and line of each key.
-
-    ``locations`` maps key paths to where they were set. A key with no location of its own (a
-    missing key, a default) cites its nearest ancestor that has one.
-    """
+    """Collects problems, each citing where its key was set (``locations``) or else its nearest
+    located ancestor (a missing key, a default)."""
 
     def __init__(self, locations: Locations | None = None) -> None:
         self.locations: Locations = {} if locations is None else locations
@@ -110,21 +84,15 @@ class Report:
                 return location
         return None, None
 
-    def error(self, path: KeyPath, message: str) -> None:
-        """Record an error at ``path``."""
-        self._add(path, message, "error")
+    def error(self, path: KeyPath, message: str, severity: str = "error") -> None:
+        self.problems.append(Problem(*self.where(path), format_key(path), message, severity))
 
     def warning(self, path: KeyPath, message: str) -> None:
-        """Record a warning at ``path``."""
-        self._add(path, message, "warning")
+        self.error(path, message, "warning")
 
     def add(self, problem: Problem) -> None:
         """Record a problem whose place is already known."""
         self.problems.append(problem)
-
-    def _add(self, path: KeyPath, message: str, severity: str) -> None:
-        file, line = self.where(path)
-        self.problems.append(Problem(file, line, format_key(path), message, severity))
 
     @property
     def errors(self) -> list[Problem]:
@@ -155,20 +123,18 @@ def bounded(problems: Sequence[Problem], limit: int = MAX_PROBLEMS) -> list[Prob
     if len(problems) <= limit:
         return list(problems)
     more = len(problems) - limit
-    return [*problems[:limit], Problem(None, None, "", f"... and {more} more problem{'s' if more > 1 else ''}")]
+    return [*problems[:limit], Problem(None, None, "", f"... and {plural(more, 'more problem')}")]
 
 
 def report_lines(problems: Sequence[Problem], warnings: Sequence[Problem] = (), limit: int = MAX_PROBLEMS) -> list[str]:
-    """What a command prints for one file's problems: ``error: ...`` lines, then ``warning:
-    ...`` lines, at most ``limit`` in all (a screenful) and each at most :data:`MAX_LINE`
-    characters, then a line counting what was left out (``... and 9653 more errors and 2
-    warnings not shown``)."""
+    """What a command prints for one file: ``error:`` then ``warning:`` lines, at most ``limit`` of
+    at most :data:`MAX_LINE` characters, then ``... and 9653 more errors and 2 warnings not shown``."""
     lines = [f"error: {problem}" for problem in problems] + [f"warning: {warning}" for warning in warnings]
     shown = [line if len(line) <= MAX_LINE else line[:MAX_LINE] + "…" for line in lines[:limit]]
     errors_left = max(0, len(problems) - limit)
     warnings_left = len(lines) - limit - errors_left if len(lines) > limit else 0
     if errors_left or warnings_left:
         parts = [f"{errors_left} more error{'s' if errors_left != 1 else ''}"] if errors_left else []
-        parts += [f"{warnings_left} warning{'s' if warnings_left != 1 else ''}"] if warnings_left else []
+        parts += [plural(warnings_left, "warning")] if warnings_left else []
         shown.append(f"{'error' if errors_left else 'warning'}: ... and {' and '.join(parts)} not shown")
     return shown
