@@ -1,10 +1,9 @@
 """Reading scenario files: YAML (safe loader only) with line numbers, includes, overrides.
 
-A file is composed into YAML nodes with PyYAML's safe loader (libyaml's ``CSafeLoader`` where
-PyYAML has it) and walked, so that every key path gets the (file, line) where it was set and
-duplicate keys (which PyYAML would silently keep the last of) are reported. ``include:`` files
-are deep-merged underneath the including file, ``--set`` overrides are applied on top, then
-:func:`ergsim.scenario.semantic.build_scenario` fills the defaults and validates.
+A file is composed into nodes with PyYAML's safe loader and walked, so that every key path gets
+the (file, line) where it was set and duplicate keys (PyYAML keeps the last silently) are
+reported. ``include:`` files are deep-merged underneath, ``--set`` overrides go on top, then
+:func:`ergsim.scenario.semantic.build_scenario` validates.
 """
 
 from __future__ import annotations
@@ -13,6 +12,7 @@ import copy
 import os
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -49,19 +49,20 @@ MAX_DEPTH = 50
 #: The most values (mappings, lists, scalars) a YAML file may expand to, aliases included
 #: (a "billion laughs" file of a few lines would otherwise expand to 10^9 values).
 MAX_VALUES = 200_000
+TOO_DEEP = f"nested too deeply: more than {MAX_DEPTH} levels of lists and mappings"
 
 
 class _Failed(Exception):
     """The text could not be parsed (the problem is already reported)."""
 
 
+@dataclass
 class _Problems:
-    """Problems of reading: ``hard`` ones (unreadable, not YAML, bad tags, includes) stop before
-    validation, ``soft`` ones (duplicate keys: the last value is kept) do not."""
+    """Problems of reading: ``hard`` ones (not YAML, bad tags, includes) stop before validation,
+    ``soft`` ones (duplicate keys: the last value is kept) do not."""
 
-    def __init__(self) -> None:
-        self.hard: list[Problem] = []
-        self.soft: list[Problem] = []
+    hard: list[Problem] = field(default_factory=list)
+    soft: list[Problem] = field(default_factory=list)
 
 
 Assignment = tuple[KeyPath, Any, Location]
@@ -71,29 +72,17 @@ Assignment = tuple[KeyPath, Any, Location]
 def load_scenario(path: str | Path, overrides: Sequence[str] = (), assignments: Sequence[Assignment] = ()) -> Scenario:
     """Read, merge, override and validate the scenario file at ``path``.
 
-    Args:
-        path: the scenario YAML file.
-        overrides: ``"key.path=value"`` strings (``--set``), applied in order after the includes;
-            values are YAML (``0.02``, ``false``, ``[0, 0.1, 0, -2, 0, 1.5, 0.7]``, ``literal``).
-        assignments: (key path, value, (file, line)) set after the overrides, as ``--set`` sets
-            them, each problem with them cited at its (file, line) (a sweep file's axis).
-
-    Returns:
-        The validated :class:`Scenario` (warnings in ``Scenario.warnings``).
-
-    Raises:
-        ScenarioError: with every problem found (file, line, key path and reason).
+    ``overrides``: ``"key.path=value"`` strings (``--set``, values in YAML), applied in order after
+    the includes; ``assignments``: (key path, value, (file, line)) set after them (a sweep's axes),
+    their problems cited at that (file, line). Raises ScenarioError with every problem found.
     """
     return ScenarioBase(path, overrides).variant(assignments)
 
 
 class ScenarioBase:
     """A scenario file read, merged and overridden once, for any number of variants of it (a
-    sweep's cases): each :meth:`variant` sets its own keys on a copy and validates it.
-
-    Raises:
-        ScenarioError: the file (or an include) cannot be read or is not YAML.
-    """
+    sweep's cases): each :meth:`variant` sets its keys on a copy and validates it. Raises
+    ScenarioError if the file (or an include) cannot be read or is not YAML."""
 
     def __init__(self, path: str | Path, overrides: Sequence[str] = (), text: str | None = None) -> None:
         self.path = Path(path)
@@ -139,10 +128,9 @@ class ScenarioBase:
 
 
 def _drop_steps_after_the_end(document: dict, locations: Locations, report: Report) -> None:
-    """A duration set from outside the file (``--set duration=3``, a sweep's value) shorter
-    than the file's reference: the joint steps at or after the new end are dropped, with a
-    warning, so a quick shorter run of a shipped scenario needs one key. Nothing is dropped if
-    no step would remain (the run would have no reference: the error stays)."""
+    """A duration set from outside the file (``--set duration=3``, a sweep's) drops the joint steps
+    at or after the new end, with a warning, so a shorter run needs one key (unless no step would
+    remain: then the error stays)."""
     duration, reference = document.get("duration"), document.get("reference")
     steps = reference.get("joint_steps") if isinstance(reference, dict) else None
     if isinstance(duration, bool) or not isinstance(duration, int | float) or not isinstance(steps, list):
@@ -169,69 +157,44 @@ def _drop_steps_after_the_end(document: dict, locations: Locations, report: Repo
 
 
 def read_yaml(path: str | Path) -> tuple[Any, Locations]:
-    """A YAML file (not a scenario: a sweep file) with the (file, line) of each key path, read
-    as scenarios are (safe loader, duplicate keys and tags reported; no includes).
-
-    Raises:
-        ScenarioError: unreadable, not YAML, or bad keys.
-    """
+    """A YAML file (a sweep file) with the (file, line) of each key path, read as scenarios are
+    (no includes). Raises ScenarioError if unreadable, not YAML, or with bad keys."""
     display = str(path)
     try:
         text = files.read_text(path, "scenario")
     except files.FileRefused as exc:
         raise ScenarioError([Problem(display, None, "", f"cannot read the file: {exc.reason}")]) from exc
-    problems = _Problems()
     locations: Locations = {(): (display, None)}
-    try:
-        data = _parse_yaml(text, display, locations, problems)
-    except _Failed:
-        data = None
-    if problems.hard or problems.soft:
-        raise ScenarioError(problems.hard + problems.soft)
+    data, found = _parse_all(text, display, locations)
+    if found:
+        raise ScenarioError(found)
     return data, locations
 
 
 def scenario_from_document(document: dict[str, Any], source: str | Path, overrides: Sequence[str] = ()) -> Scenario:
-    """Validate a scenario given as data (e.g. generated by the campaign) instead of a file.
-
-    ``source`` names it in messages and in the run log, and its folder is where relative
-    ``include:`` paths start. The document is validated exactly as if it had been read from a
-    file at ``source`` holding its YAML (which is ``Scenario.source_text``); line numbers refer
-    to that text. ``overrides`` (``"key.path=value"``) apply after the includes, as ``--set``.
-
-    Raises:
-        ScenarioError: with every problem found.
-    """
+    """Validate a scenario given as data (the campaign's), exactly as if read from a file at
+    ``source`` holding its YAML (``Scenario.source_text``; the lines are that text's).
+    ``overrides`` apply as ``--set``. Raises ScenarioError with every problem found."""
     text = yaml.safe_dump(document, sort_keys=False, allow_unicode=True)
     return ScenarioBase(source, overrides, text).variant()
 
 
 def parse_override(text: str) -> tuple[tuple[str | int, ...], object]:
-    """``"erg.eta=0.02"`` -> ``(("erg", "eta"), 0.02)``; ``"obstacles.walls[0].d=0.5"`` or
-    ``"obstacles.walls.0.d=0.5"`` -> ``(("obstacles", "walls", 0, "d"), 0.5)``.
-
-    The value is YAML (safe loader), so ``false``, ``[1, 2]``, ``{a: 1}`` and ``literal`` work;
-    an empty value is null. Raises ScenarioError (file ``"--set"``) if malformed.
-    """
+    """``"obstacles.walls[0].d=0.5"`` -> ``(("obstacles", "walls", 0, "d"), 0.5)``: the value is YAML
+    (empty: null). Raises ScenarioError (file ``"--set"``) if malformed."""
     key, equals, value_text = text.partition("=")
     key = key.strip()
     if not equals or not key:
         raise ScenarioError([Problem(OVERRIDE_FILE, None, key, f"expected KEY.PATH=VALUE, got {excerpt(text)}")])
     path = parse_key_path(key)
-    problems = _Problems()
-    try:
-        value = _parse_yaml(value_text, OVERRIDE_FILE, {}, problems, base=path)
-    except _Failed:
-        value = None
-    if problems.hard or problems.soft:
-        found = problems.hard + problems.soft
+    value, found = _parse_all(value_text, OVERRIDE_FILE, {}, base=path)
+    if found:
         raise ScenarioError([Problem(OVERRIDE_FILE, None, key, problem.message) for problem in found])
     return path, value
 
 
 def parse_key_path(key: str) -> tuple[str | int, ...]:
-    """``"obstacles.walls[0].d"`` (or ``"obstacles.walls.0.d"``) -> ``("obstacles", "walls", 0,
-    "d")``. Raises ScenarioError (file ``"--set"``) if malformed."""
+    """``"obstacles.walls[0].d"`` or ``"obstacles.walls.0.d"`` -> ``("obstacles", "walls", 0, "d")``."""
     path: list[str | int] = []
     for segment in key.split("."):
         match = re.fullmatch(r"([^\[\]]*)((?:\[[0-9]+\])*)", segment.strip())
@@ -290,10 +253,8 @@ def _apply_override(
 
 
 def _replace(locations: Locations, path: KeyPath, value: object, location: Location = (OVERRIDE_FILE, None)) -> None:
-    """Drop the locations under ``path`` and mark ``path`` and everything in ``value`` as set at
-    ``location``."""
-    for old in [p for p in locations if p[: len(path)] == path]:
-        del locations[old]
+    """Mark ``path`` and everything in ``value`` as set at ``location`` (and nothing else under it)."""
+    _forget(locations, path)
     stack = [(path, value)]
     while stack:
         here, item = stack.pop()
@@ -304,19 +265,17 @@ def _replace(locations: Locations, path: KeyPath, value: object, location: Locat
             stack.extend(((*here, i), v) for i, v in enumerate(item))
 
 
-# --------------------------------------------------------------------------------------------
-# Files and includes
-# --------------------------------------------------------------------------------------------
+def _forget(locations: Locations, path: KeyPath) -> None:
+    """Drop the locations of ``path`` and of everything under it."""
+    for old in [p for p in locations if p[: len(path)] == path]:
+        del locations[old]
 
 
 def _read_tree(
     problems: _Problems, display: str, path: Path, text: str, chain: tuple[tuple[Path, str], ...]
 ) -> tuple[dict, Locations] | None:
-    """Parse one file and its includes: (merged data, locations), or None if it could not be read.
-
-    ``display``: how messages name the file; ``chain``: the files including this one (resolved
-    path, display name), to detect cycles.
-    """
+    """One file and its includes: (merged data, locations), or None if unreadable. ``display``
+    names the file; ``chain``: the files including it (resolved path, display name), for cycles."""
     locations: Locations = {}
     try:
         data = _parse_yaml(text, display, locations, problems)
@@ -339,8 +298,7 @@ def _read_tree(
         included = _read_include(problems, display, path, line, key, name, chain)
         if included is not None:
             _merge(merged, merged_locations, *included)
-    for old in [p for p in locations if p[:1] == ("include",)]:
-        del locations[old]
+    _forget(locations, ("include",))
     _merge(merged, merged_locations, data, locations)
     return merged, merged_locations
 
@@ -372,8 +330,7 @@ def _read_include(
     name: str,
     chain: tuple[tuple[Path, str], ...],
 ) -> tuple[dict, Locations] | None:
-    """Read an included file (its path relative to the including file, or the name of a shipped
-    configuration: ``paper``, ``default``, ...) with its own includes."""
+    """An included file (relative to the including one, or a shipped configuration's name) with its includes."""
     target = parent.parent / name
     display = name if os.path.isabs(name) else os.path.normpath(os.path.join(os.path.dirname(parent_display), name))
     where = (parent_display, line, format_key(key))
@@ -401,38 +358,35 @@ def _read_include(
 
 
 def _merge(base: dict, base_locations: Locations, over: dict, over_locations: Locations, path: KeyPath = ()) -> None:
-    """Deep-merge ``over`` into ``base`` in place: mappings merge, lists and scalars replace.
-
-    The locations follow the values: a replaced subtree cites the file that replaced it.
-    """
+    """Deep-merge ``over`` into ``base``: mappings merge, lists and scalars replace, locations follow."""
     for key, value in over.items():
         here = (*path, key)
         if isinstance(value, dict) and isinstance(base.get(key), dict):
             _merge(base[key], base_locations, value, over_locations, here)
         else:
-            for old in [p for p in base_locations if p[: len(here)] == here]:
-                del base_locations[old]
+            _forget(base_locations, here)
             base[key] = value
             base_locations.update({p: loc for p, loc in over_locations.items() if p[: len(here)] == here})
         if here in over_locations:
             base_locations[here] = over_locations[here]
 
 
-# --------------------------------------------------------------------------------------------
-# YAML with line numbers
-# --------------------------------------------------------------------------------------------
+def _parse_all(text: str, file: str, locations: Locations, base: KeyPath = ()) -> tuple[Any, list[Problem]]:
+    """(the data of a YAML text or None, every problem of reading it)."""
+    problems = _Problems()
+    try:
+        data = _parse_yaml(text, file, locations, problems, base)
+    except _Failed:
+        data = None
+    return data, problems.hard + problems.soft
 
 
 def _parse_yaml(
     text: str, file: str, locations: Locations, problems: _Problems, base: KeyPath = (), loader_class: Any = None
 ) -> Any:
-    """Parse one YAML document with the safe loader into plain data (a text that is not YAML is
-    parsed again by PyYAML's own parser, whose messages say more than libyaml's).
-
-    Every key path (under ``base``) gets its (file, line) in ``locations``; duplicate keys
-    go to ``problems.soft`` (validation goes on), values that cannot be constructed to
-    ``problems.hard``. Raises _Failed on a syntax error (reported with its line).
-    """
+    """One YAML document as plain data, each key path (under ``base``) located; a text that is not
+    YAML is parsed again by PyYAML's own parser (its messages say more than libyaml's). Raises
+    _Failed on a syntax error (reported with its line)."""
     loader = (loader_class or SAFE_LOADER)(text)
     try:
         try:
@@ -454,8 +408,7 @@ def _parse_yaml(
         problems.hard.append(Problem(file, None, "", f"not valid YAML: {excerpt(str(exc), 200)}"))
         raise _Failed from exc
     except RecursionError as exc:  # PyYAML composes nodes recursively
-        message = f"nested too deeply: more than {MAX_DEPTH} levels of lists and mappings"
-        problems.hard.append(Problem(file, None, "", message))
+        problems.hard.append(Problem(file, None, "", TOO_DEEP))
         raise _Failed from exc
     finally:
         loader.dispose()
@@ -472,22 +425,23 @@ class _Walker:
         self.active: set[int] = set()
         self.values = 0
 
+    def hard(self, node: yaml.Node, path: KeyPath, message: str, soft: bool = False) -> None:
+        problem = Problem(self.file, _line(node), format_key(path), message)
+        (self.problems.soft if soft else self.problems.hard).append(problem)
+
     def build(self, node: yaml.Node, path: KeyPath) -> Any:
         if id(node) in self.active:
-            self.problems.hard.append(Problem(self.file, _line(node), format_key(path), "recursive alias"))
+            self.hard(node, path, "recursive alias")
             return None
         self.values += 1
         if self.values > MAX_VALUES:
-            message = f"the document expands to more than {MAX_VALUES} values (through aliases?)"
-            self.problems.hard.append(Problem(self.file, _line(node), format_key(path), message))
+            self.hard(node, path, f"the document expands to more than {MAX_VALUES} values (through aliases?)")
             raise _Failed
         if len(path) > MAX_DEPTH:
-            message = f"nested too deeply: more than {MAX_DEPTH} levels of lists and mappings"
-            self.problems.hard.append(Problem(self.file, _line(node), format_key(path[:MAX_DEPTH]), message))
+            self.hard(node, path[:MAX_DEPTH], TOO_DEEP)
             raise _Failed
         if not isinstance(node, yaml.ScalarNode) and node.tag not in (_MAP_TAG, _SEQ_TAG):
-            message = f"unsupported YAML tag {excerpt(node.tag)} (plain mappings, lists and scalars only)"
-            self.problems.hard.append(Problem(self.file, _line(node), format_key(path), message))
+            self.hard(node, path, f"unsupported YAML tag {excerpt(node.tag)} (plain mappings, lists and scalars only)")
             return None
         self.active.add(id(node))
         try:
@@ -513,16 +467,14 @@ class _Walker:
                 message = (
                     f"duplicate key {excerpt(key)} (first on line {first[key]}); YAML would keep only the last value"
                 )
-                self.problems.soft.append(Problem(self.file, _line(key_node), format_key((*path, key)), message))
+                self.hard(key_node, (*path, key), message, soft=True)
             else:
                 first[key] = _line(key_node)
         self.loader.flatten_mapping(node)  # `<<: *anchor` merge keys; the mapping's own keys come last and win
         result: dict[str, Any] = {}
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
-                self.problems.hard.append(
-                    Problem(self.file, _line(key_node), format_key(path), "keys must be plain strings")
-                )
+                self.hard(key_node, path, "keys must be plain strings")
                 continue
             key = key_node.value  # the key as written: `on`, `1` stay strings
             here = (*path, key)
@@ -535,11 +487,10 @@ class _Walker:
             value = self.loader.construct_object(node, deep=True)
         except yaml.YAMLError as exc:
             reason = getattr(exc, "problem", None) or str(exc)
-            self.problems.hard.append(Problem(self.file, _line(node), format_key(path), f"bad value: {reason}"))
+            self.hard(node, path, f"bad value: {reason}")
             return None
         except ValueError:  # an integer of more digits than Python converts (4300)
-            message = f"bad value: a number too long to read ({len(node.value)} characters)"
-            self.problems.hard.append(Problem(self.file, _line(node), format_key(path), message))
+            self.hard(node, path, f"bad value: a number too long to read ({len(node.value)} characters)")
             return None
         if isinstance(value, str) and not node.style and _FLOAT.fullmatch(value):
             return float(value)
