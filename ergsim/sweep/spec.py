@@ -1,9 +1,8 @@
-"""Sweep files: a base scenario and the axes over its keys, expanded into cases.
+"""Sweep files (docs/sweeps.md): a base scenario and the axes over its keys, expanded into cases.
 
-The file (an example in docs/sweeps.md) is a pydantic model, :class:`SweepFile`, its problems
-cited at file:line as a scenario's are. An axis key is any key path ``--set`` accepts; its values
-are checked by the scenario's own validation, case by case, before the first case runs (a
-problem cites the line of the axis or ``set`` key that gave the value).
+The file is a pydantic model, :class:`SweepFile`, its problems cited at file:line. An axis key
+is any key path ``--set`` accepts; its values are checked by the scenario's own validation, case
+by case, before the first case runs (citing the line of the key that gave the value).
 """
 
 from __future__ import annotations
@@ -12,7 +11,7 @@ import itertools
 import math
 import os
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -70,11 +69,6 @@ class Parameters:
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.values) | ({} if self.repeat is None else {"repeat": self.repeat})
-
-
-# --------------------------------------------------------------------------------------------
-# The file's keys
-# --------------------------------------------------------------------------------------------
 
 
 @section
@@ -206,63 +200,41 @@ class SweepFile(Spec):
     timeout: Positive = key("s of wall time per case (past it: timed_out)", None)
 
 
-# --------------------------------------------------------------------------------------------
-# The sweep
-# --------------------------------------------------------------------------------------------
-
-
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated sweep file. ``fixed``: the ``set`` keys; ``grid``: axes crossed with each
-    other; ``zipped``: groups of axes that vary together; ``random``: the drawn axes (their
-    values already drawn, one per sample); ``repeat``: (count, first seed) or None."""
+    """A validated sweep file. ``fixed``: the ``set`` keys; ``groups``: (label, axes that vary
+    together) in case order: each grid axis alone (label ""), each zip group, the random axes
+    (their values drawn, one per sample); ``repeat``: (count, first seed, location) or None."""
 
     name: str
     description: str
     source: Path
     base: Path
     fixed: tuple[Axis, ...]
-    grid: tuple[Axis, ...]
-    zipped: tuple[tuple[Axis, ...], ...]
-    random: tuple[Axis, ...]
+    groups: tuple[tuple[str, tuple[Axis, ...]], ...]
     repeat: tuple[int, int, Location] | None
     metrics: tuple[str, ...]
     metric_locations: tuple[Location, ...]
     logs: str
     timeout_s: float | None
-    axis_keys: tuple[str, ...] = field(default=())
 
     @property
     def size(self) -> int:
         """The number of cases."""
-        count = math.prod(len(axis.values) for axis in self.grid)
-        count *= math.prod(len(group[0].values) for group in self.zipped)
-        if self.random:
-            count *= len(self.random[0].values)
-        return count * (self.repeat[0] if self.repeat else 1)
+        return math.prod(len(axes[0].values) for _, axes in self.groups) * (self.repeat[0] if self.repeat else 1)
 
     def describe_size(self) -> str:
         """``"30 cases: 15 x 2 (grid) x 1 repeat"``."""
-        parts = [str(len(axis.values)) for axis in self.grid]
-        parts += [f"{len(group[0].values)} (zip)" for group in self.zipped]
-        if self.random:
-            parts.append(f"{len(self.random[0].values)} (random)")
-        if self.repeat:
-            parts.append(f"{self.repeat[0]} (repeats)")
+        parts = [f"{len(axes[0].values)}{f' ({label})' if label else ''}" for label, axes in self.groups]
+        parts += [f"{self.repeat[0]} (repeats)"] if self.repeat else []
         return f"{plural(self.size, 'case')}: {' x '.join(parts) or '1'}"
 
     def parameters(self) -> Iterator[Parameters]:
-        """Every case's parameters, in case order (grid, then zip groups, then random samples,
-        then repeats; earlier ones vary slowest)."""
-        factors = [[((axis.key, value),) for value in axis.values] for axis in self.grid]
-        factors += [
-            [tuple((axis.key, axis.values[i]) for axis in group) for i in range(len(group[0].values))]
-            for group in self.zipped
+        """Every case's parameters, in case order (earlier groups vary slowest, repeats fastest)."""
+        factors = [
+            [tuple((axis.key, axis.values[i]) for axis in axes) for i in range(len(axes[0].values))]
+            for _, axes in self.groups
         ]
-        if self.random:
-            factors.append(
-                [tuple((axis.key, axis.values[i]) for axis in self.random) for i in range(len(self.random[0].values))]
-            )
         repeats = range(self.repeat[0]) if self.repeat else [None]
         for *chunks, repeat in itertools.product(*factors, repeats):
             yield Parameters(tuple(pair for chunk in chunks for pair in chunk), repeat)
@@ -270,7 +242,7 @@ class SweepSpec:
     def assignments(self, parameters: Parameters) -> list[tuple[KeyPath, Any, Location]]:
         """The (key path, value, location) a case sets on the base scenario: ``set`` first, then
         its axes, then the repeat's seed."""
-        axes = {axis.key: axis for axis in (*self.grid, *(a for g in self.zipped for a in g), *self.random)}
+        axes = {axis.key: axis for _, group in self.groups for axis in group}
         out = [(axis.path, axis.values[0], axis.location) for axis in self.fixed]
         out += [(axes[key].path, value, axes[key].location) for key, value in parameters.values]
         if parameters.repeat is not None and self.repeat is not None:
@@ -279,12 +251,8 @@ class SweepSpec:
 
 
 def read_sweep(path: str | Path) -> SweepSpec:
-    """Read and validate the sweep file at ``path`` (its own keys; the cases are validated
-    against the scenario by :func:`ergsim.sweep.cases.file_cases`).
-
-    Raises:
-        ScenarioError: every problem found, with file, line and key path.
-    """
+    """Read and validate the sweep file at ``path`` (its own keys; the cases are validated by
+    :func:`ergsim.sweep.cases.file_cases`). Raises ScenarioError with every problem found."""
 
     source = Path(path)
     data, locations = read_yaml(source)
@@ -352,15 +320,16 @@ class _Reader:
             source=self.source,
             base=base,
             fixed=fixed,
-            grid=grid,
-            zipped=zipped,
-            random=random,
+            groups=(
+                *(("", (axis,)) for axis in grid),
+                *(("zip", g) for g in zipped),
+                *((("random", random),) if random else ()),
+            ),
             repeat=repeat,
             metrics=sweep.metrics,
             metric_locations=tuple(self.report.where(("metrics", i)) for i in range(len(sweep.metrics))),
             logs=sweep.logs,
             timeout_s=sweep.timeout,
-            axis_keys=tuple(a.key for a in (*grid, *(a for g in zipped for a in g), *random)),
         )
         if spec.size == 0:
             self.report.error((), "the sweep has 0 cases")
