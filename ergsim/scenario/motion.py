@@ -1,10 +1,7 @@
 """What moves around the robot: humans from marker traces, their perception, pose references.
 
-SI units; angles in degrees only where the key says ``_deg``. An example of each section is in
-docs/scenarios.md ("People, perception and pose references"), every key in
-docs/scenario-reference.md. Traces are read once, by the semantic pass of validation (a bad
-trace is bad input: exit 2 naming the file and the marker), and cached, so a run does not read
-them again.
+SI units, degrees only in ``_deg`` keys; examples in docs/scenarios.md. Traces are read once, by
+the semantic pass (a bad trace is bad input, exit 2), and cached for the run.
 """
 
 from __future__ import annotations
@@ -44,10 +41,6 @@ from ergsim.rotations import rotation_from_rpy_deg
 
 Vec3 = Vector(3)
 
-# --------------------------------------------------------------------------------------------
-# Traces
-# --------------------------------------------------------------------------------------------
-
 
 def _labels(value: object) -> dict[str, str]:
     if not isinstance(value, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in value.items()):
@@ -76,8 +69,7 @@ TRACE_FILE_KEYS = ("csv", "c3d")
 
 
 def trace_files(resolved: Any) -> list[tuple[tuple[str | int, ...], str]]:
-    """(key path, file) of every trace file a resolved scenario document reads (its paths are
-    absolute), e.g. ``(("humans", 0, "trace", "csv"), "/.../operator.csv")``."""
+    """(key path, file) of every trace file of a scenario document: ``(("humans", 0, "trace", "csv"), "op.csv")``."""
     found: list[tuple[tuple[str | int, ...], str]] = []
     stack: list[tuple[tuple[str | int, ...], Any]] = [((), resolved)]
     while stack:
@@ -93,10 +85,8 @@ def trace_files(resolved: Any) -> list[tuple[tuple[str | int, ...], str]]:
 
 @spec
 class TraceSpec(Spec):
-    """A marker trace and how to read it: exactly one of ``csv``, ``c3d`` (files, absolute
-    once loaded) or ``keyframes``. ``kind`` says which, ``path`` is the file (None for
-    keyframes); ``rotation`` (3×3) and ``translation`` (m) map the capture frame into the robot
-    base frame."""
+    """A marker trace: exactly one of ``csv``, ``c3d`` (files, absolute once loaded) or ``keyframes``
+    (``kind``); ``rotation`` (3×3) and ``translation`` (m) map the capture frame to the base frame."""
 
     csv: Text() = key("a CSV file (columns time, <label>_x, _y, _z), relative to the file that says it", None)
     c3d: Text() = key("a C3D file (Vicon Nexus export), relative to the file that says it", None)
@@ -114,12 +104,10 @@ class TraceSpec(Spec):
 
     @property
     def given(self) -> list[str]:
-        """Which of csv, c3d and keyframes are given (valid: exactly one)."""
         return [kind for kind in ("csv", "c3d", "keyframes") if getattr(self, kind) is not None]
 
     @property
     def kind(self) -> str:
-        """``"csv"``, ``"c3d"`` or ``"keyframes"``."""
         return self.given[0]
 
     @property
@@ -172,16 +160,9 @@ def _load_trace(spec: TraceSpec):
     return trace.transformed(spec.rotation, spec.translation).started_at(spec.start).played_at(spec.speed)
 
 
-# --------------------------------------------------------------------------------------------
-# Humans
-# --------------------------------------------------------------------------------------------
-
-
 @spec
 class BodyPart(Spec):
-    """A body part as an obstacle (defaults: the paper's): ``delta``, ``zeta`` (m): static margin
-    and influence distance; ``kappa``: DSM gain; ``eta`` (m): repulsion smoothing; ``dsm``:
-    whether it takes part in the DSM. The keys of each part come first."""
+    """A body part as an obstacle (defaults: the paper's); the keys of each part come first."""
 
     delta: NonNegative = key("m, static margin δ", 0.01, kw_only=True)
     zeta: Positive = key("m, influence distance ζ", 0.40, kw_only=True)
@@ -241,11 +222,8 @@ class LowerArmSpec(BodyPart):
 
 @dataclass(frozen=True)
 class HumanPartSpec:
-    """One body part as the obstacle the ERG avoids, named ``<human>_<part>``: ``part`` is
-    ``head`` (a sphere on ``markers[0]``), ``upper_arm`` (a cylinder shoulder → elbow) or
-    ``lower_arm`` (a cylinder elbow → wrist, the wrist ``wrist_shift`` m beyond the forearm
-    marker along the forearm; None for the others). ``markers``, ``radius``, ``delta``,
-    ``zeta``, ``kappa``, ``eta``, ``dsm``: those of its ``block``."""
+    """One body part (``head``, ``upper_arm``, ``lower_arm``) as the obstacle ``<human>_<part>``;
+    its other attributes are those of its ``block`` (``wrist_shift`` None but for the lower arm)."""
 
     name: str
     part: str
@@ -283,11 +261,6 @@ class HumanSpec(Spec):
             yield (), "give at least one body part: head, upper_arm or lower_arm"
 
 
-# --------------------------------------------------------------------------------------------
-# Perception and pose references
-# --------------------------------------------------------------------------------------------
-
-
 @spec
 class PerceptionSpec(Spec):
     """Perception of moving obstacles and plates; its rate is ``rates.perception``."""
@@ -299,8 +272,7 @@ class PerceptionSpec(Spec):
 
 @spec
 class PlateSpec(Spec):
-    """A hand-held plate of ≥ 3 markers whose pose, ``offset`` m along its normal (oriented
-    towards ``up``), is the end-effector reference (paper Sec. V-D2: 25 cm)."""
+    """A hand-held plate whose pose, ``offset`` along its normal, is the reference (paper Sec. V-D2)."""
 
     trace: TraceSpec = key("where the plate's markers are")
     markers: Names(3, "marker names") = key("at least 3 marker names on the plate")
@@ -314,8 +286,7 @@ class PlateSpec(Spec):
 
 @spec
 class PoseKeyframe(Spec):
-    """From ``t`` (s): end-effector ``position`` (m) and orientation ``rpy_deg`` (deg; as
-    ``rotation``, 3×3), base frame; minimum-jerk position and slerp orientation in between."""
+    """The end-effector pose from ``t`` (base frame); minimum-jerk position and slerp in between."""
 
     t: NonNegative = key("s")
     position: Vec3 = key("m, base frame")
@@ -338,9 +309,7 @@ class IKSpec(Spec):
 
 @spec
 class PoseReferenceSpec(Spec):
-    """An end-effector pose reference (exactly one of ``keyframes`` or ``plate``) and the IK
-    that turns it into q_r at the perception rate: ``ik_iterations`` per tick, damping
-    ``ik_damping``."""
+    """An end-effector pose reference (``keyframes`` or ``plate``) and the IK that turns it into q_r."""
 
     keyframes: Items(PoseKeyframe) = key("the pose at times", None)
     plate: PlateSpec = key("a hand-held plate whose pose is the reference", None)

@@ -144,31 +144,18 @@ class PlantSpec(Spec):
     @property
     def effects(self) -> tuple[str, ...]:
         """The names of the effects that are on (none: the plant is the model)."""
-        on = []
-        friction = self.friction
-        if friction.model != "none" and friction.scale > 0.0:
-            on.append("friction")
-        if np.any(friction.viscous > 0.0):
-            on.append("viscous_damping")
-        if self.payload is not None:
-            on.append("payload")
-        if self.link_inertials.relative > 0.0:
-            on.append("link_inertials")
-        interface = self.torque_interface
-        for name, active in (
-            ("lowpass", interface.lowpass_cutoff_hz is not None),
-            ("rate_limit", interface.rate_limit),
-            ("delay", interface.delay_ticks > 0),
-            ("packet_loss", interface.packet_loss > 0.0),
-        ):
-            if active:
-                on.append(name)
-        sensing = self.sensing
-        for name, active in (
-            ("q_noise", bool(np.any(sensing.q_noise > 0.0))),
-            ("quantization", sensing.quantization > 0.0),
-            ("dq_finite_difference", sensing.dq == "finite_difference"),
-        ):
-            if active:
-                on.append(name)
-        return tuple(on)
+        friction, interface, sensing = self.friction, self.torque_interface, self.sensing
+        on = {
+            "friction": friction.model != "none" and friction.scale > 0.0,
+            "viscous_damping": bool(np.any(friction.viscous > 0.0)),
+            "payload": self.payload is not None,
+            "link_inertials": self.link_inertials.relative > 0.0,
+            "lowpass": interface.lowpass_cutoff_hz is not None,
+            "rate_limit": interface.rate_limit,
+            "delay": interface.delay_ticks > 0,
+            "packet_loss": interface.packet_loss > 0.0,
+            "q_noise": bool(np.any(sensing.q_noise > 0.0)),
+            "quantization": sensing.quantization > 0.0,
+            "dq_finite_difference": sensing.dq == "finite_difference",
+        }
+        return tuple(name for name, active in on.items() if active)
