@@ -30,10 +30,6 @@ KeyPath = tuple[str | int, ...]
 spec = pydantic.dataclasses.dataclass(frozen=True, eq=False, config=pydantic.ConfigDict(extra="forbid"))
 """The decorator of a section: a frozen pydantic dataclass, unknown keys forbidden."""
 
-# --------------------------------------------------------------------------------------------
-# How messages write values
-# --------------------------------------------------------------------------------------------
-
 
 def show(value: object) -> str:
     """A value as a message quotes it: null and booleans as YAML, lists and mappings by their kind."""
@@ -87,11 +83,6 @@ def frozen_array(values: Sequence[float] | np.ndarray) -> np.ndarray:
 def fail(message: str) -> Any:
     """Reject a value with ``message`` (as the user reads it), from a validator."""
     raise PydanticCustomError("scenario", message)  # no context: the message is not a template
-
-
-# --------------------------------------------------------------------------------------------
-# Types of values
-# --------------------------------------------------------------------------------------------
 
 
 @dataclasses.dataclass(frozen=True)
@@ -179,10 +170,6 @@ def Names(minimum: int = 1, what: str = "names") -> Any:
     return Annotated[tuple[str, ...], pydantic.PlainValidator(check), PlainSerializer(list)]
 
 
-# --------------------------------------------------------------------------------------------
-# Keys and sections
-# --------------------------------------------------------------------------------------------
-
 REQUIRED: Any = object()
 
 
@@ -262,11 +249,6 @@ class NotTaken:
 
 def _extra(info: Any) -> dict[str, Any]:
     return info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
-
-
-# --------------------------------------------------------------------------------------------
-# Validation and its messages
-# --------------------------------------------------------------------------------------------
 
 
 def reject(problems: list[tuple[KeyPath, str, int]]) -> Any:
@@ -402,10 +384,6 @@ def section_of(annotation: Any) -> Any:
         stack.extend(arg for arg in get_args(item) if arg is not Ellipsis)
     return None
 
-
-# --------------------------------------------------------------------------------------------
-# What a key is (plot labels, sweep tables, the reference)
-# --------------------------------------------------------------------------------------------
 
 #: What a unit is made of: "Nm s/rad", "kg m²", "1/s²" are units, "free text" is not.
 UNIT_ATOMS = ("s", "m", "Hz", "rad", "J", "Nm", "kg", "deg", "1")

@@ -75,11 +75,6 @@ def window_events(expect: Mapping[str, Any]) -> tuple[tuple[float, str], ...]:
     )
 
 
-# --------------------------------------------------------------------------------------------
-# The values of checks, as models
-# --------------------------------------------------------------------------------------------
-
-
 @spec
 class Bounds(Spec):
     """Both sides of a metric."""

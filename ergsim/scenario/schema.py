@@ -214,11 +214,6 @@ class RobotSpec(RobotBody):
             )
 
 
-# --------------------------------------------------------------------------------------------
-# The governor
-# --------------------------------------------------------------------------------------------
-
-
 @spec
 class TermSpec(Spec):
     """One ERG term (its NF and DSM parts), with the keys of :data:`TERM_KEYS`; a disabled term
@@ -367,11 +362,6 @@ class ErgSpec(Spec):
             yield (), f"at least one term ({', '.join(TERM_NAMES)}) must be enabled when the ERG is"
 
 
-# --------------------------------------------------------------------------------------------
-# The reference
-# --------------------------------------------------------------------------------------------
-
-
 @spec
 class JointStep(Spec):
     """From time ``t`` (s) on, the reference is ``q`` (rad)."""
@@ -392,11 +382,6 @@ class ReferenceSpec(Spec):
         if self.pose is not None and self.joint_steps:
             yield (), "give either joint_steps or pose, not both"
         yield from increasing(self.joint_steps, "joint_steps", "step times")
-
-
-# --------------------------------------------------------------------------------------------
-# Static obstacles
-# --------------------------------------------------------------------------------------------
 
 
 class _Obstacles(Spec):
@@ -420,10 +405,6 @@ ObstaclesSpec = spec(
         },
     )
 )
-
-# --------------------------------------------------------------------------------------------
-# The scenario
-# --------------------------------------------------------------------------------------------
 
 
 def _not_dots(value: str) -> str:

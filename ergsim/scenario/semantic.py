@@ -1,12 +1,8 @@
-"""Validation of a scenario document: its sections by pydantic, then one semantic pass.
+"""Validation of a scenario document: each section by pydantic, then one semantic pass.
 
-Each top-level key is validated as its section (:mod:`ergsim.scenario.schema`), so that a bad
-section does not hide the problems of the others. The pass then checks what reads several
-sections or needs the library's objects, each rule once: it builds every obstacle's constraint
-(ζ > δ and the rest are the constraints' own rules, :mod:`ergsim.erg.constraints`), reads each
-marker trace once, checks names, times and collisions, and reads ``expect:`` against the
-obstacles and people the scenario has. A library error becomes a problem at the key path of
-what it names.
+Each top-level key is validated alone, so that a bad section does not hide the others' problems.
+The pass checks, each rule once, what reads several sections or needs the library's objects
+(ζ > δ, traces, names, times, collisions, ``expect:`` against the obstacles and people).
 """
 
 from __future__ import annotations
@@ -14,6 +10,7 @@ from __future__ import annotations
 import copy
 import functools
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -51,11 +48,8 @@ RESERVED_NAMES = (
 def build_scenario(
     document: dict[str, Any], locations: Locations, source: Path, source_text: str, report: Report | None = None
 ) -> Scenario:
-    """Validate a merged, overridden scenario ``document`` and build its :class:`Scenario`.
-
-    ``locations`` says where each key was set, for the messages. Raises ScenarioError with
-    every error found (and problems already in ``report``); warnings go to Scenario.warnings.
-    """
+    """The :class:`Scenario` of a merged, overridden ``document`` (keys set at ``locations``).
+    Raises ScenarioError with every error found (and those already in ``report``)."""
     report = Report(locations) if report is None else report
     _absolute_trace_files(document, report)
     sections = _sections(document, report)
@@ -150,37 +144,42 @@ class _Pass:
         robot = self.document.get("robot")
         return validate(LimitsSpec, robot.get("limits", {}))[0] if isinstance(robot, dict) else None
 
-    # ---- names ---------------------------------------------------------------------------
-
     def obstacle_names(self) -> None:
         """Unique, not reserved; every valid one is known to the expect paths (also when the rest
         of its obstacle is not valid)."""
         first: dict[str, KeyPath] = {}
+        for kind, here, items, item in self.raw_obstacles():
+            name = item.get("name") if isinstance(item, dict) else None
+            if name is None or validate(ObstacleName, name)[1]:
+                continue
+            if name in first:
+                self.error((*here, "name"), f"{excerpt(name)} is already the name of {format_key(first[name])}")
+            elif name in RESERVED_NAMES and not (name == kind.name and len(items) == 1):
+                why = "it names a constraint or an obstacle type in summary.json"
+                if name == kind.name:
+                    why = f"max_violation.{kind.name} is the worst over all {kind.group}; "
+                    why += f"{excerpt(name)} may name the only one"
+                self.error((*here, "name"), f"{excerpt(name)} is a reserved name ({why})")
+            else:
+                first[name] = here
+        self.names.extend(first)
+
+    def raw_obstacles(self) -> Iterator[tuple[Any, KeyPath, list, object]]:
+        """(kind, key path, the kind's entries, entry) of every static obstacle as written."""
         obstacles = self.document.get("obstacles")
         for kind in (k for k in KINDS.values() if k.spec and isinstance(obstacles, dict)):
             items = obstacles.get(kind.group)
             items = items if isinstance(items, list) else []
             for i, item in enumerate(items):
-                name = item.get("name") if isinstance(item, dict) else None
-                here = ("obstacles", kind.group, i)
-                if name is None or validate(ObstacleName, name)[1]:
-                    continue
-                if name in first:
-                    self.error((*here, "name"), f"{excerpt(name)} is already the name of {format_key(first[name])}")
-                elif name in RESERVED_NAMES and not (name == kind.name and len(items) == 1):
-                    why = "it names a constraint or an obstacle type in summary.json"
-                    if name == kind.name:
-                        why = f"max_violation.{kind.name} is the worst over all {kind.group}; "
-                        why += f"{excerpt(name)} may name the only one"
-                    self.error((*here, "name"), f"{excerpt(name)} is a reserved name ({why})")
-                else:
-                    first[name] = here
-        self.names.extend(first)
+                yield kind, ("obstacles", kind.group, i), items, item
+
+    def raw_humans(self) -> list:
+        humans = self.document.get("humans")
+        return humans if isinstance(humans, list) else []
 
     def human_names(self) -> None:
         """A person's body parts are obstacles: their names are unique among all."""
-        humans = self.document.get("humans")
-        for i, human in enumerate(humans if isinstance(humans, list) else []):
+        for i, human in enumerate(self.raw_humans()):
             name = human.get("name") if isinstance(human, dict) else None
             if name is None or validate(HumanName, name)[1]:
                 continue
@@ -194,12 +193,9 @@ class _Pass:
                     self.names.append(f"{name}_{part}")
                     self.perceived.append(f"{name}_{part}")
 
-    # ---- the library's rules -------------------------------------------------------------
-
     def margins(self, path: KeyPath, section: type, raw: object, unit: str = "m") -> None:
         """ζ > δ (:func:`ergsim.erg.constraints.base.check_margins`) of the entry ``raw`` at
-        ``path``, from its ``delta`` and ``zeta`` if both are valid (the rest of it may not be)."""
-
+        ``path``, if its ``delta`` and ``zeta`` are valid (the rest of it may not be)."""
         if not isinstance(raw, dict):
             return
         values = []
@@ -214,20 +210,14 @@ class _Pass:
                 self.error((*path, "zeta"), error.reason)
 
     def library_rules(self) -> None:
-        obstacles = self.document.get("obstacles")
-        for kind in (k for k in KINDS.values() if k.spec and isinstance(obstacles, dict)):
-            items = obstacles.get(kind.group)
-            for i, item in enumerate(items if isinstance(items, list) else []):
-                self.margins(("obstacles", kind.group, i), kind.spec, item)
-        humans = self.document.get("humans")
-        for i, human in enumerate(humans if isinstance(humans, list) else []):
+        for kind, here, _, item in self.raw_obstacles():
+            self.margins(here, kind.spec, item)
+        for i, human in enumerate(self.raw_humans()):
             for part, section in PART_SPECS.items() if isinstance(human, dict) else ():
                 self.margins(("humans", i, part), section, human.get(part))
         erg = self.document.get("erg")
         if isinstance(erg, dict):
             self.margins(("erg", "joint_position"), TermSpec, erg.get("joint_position"), "rad")
-
-    # ---- times and traces ----------------------------------------------------------------
 
     def times_and_traces(self) -> None:
         duration, reference = self.s.get("duration"), self.s.get("reference")
@@ -266,8 +256,6 @@ class _Pass:
             if marker not in trace.markers:
                 self.error(where, f"marker {excerpt(marker)} is not in the trace{suggest(marker, list(trace.markers))}")
 
-    # ---- the governor and the safety layer -----------------------------------------------
-
     def governor(self) -> None:
         erg, safety, limits = self.s.get("erg"), self.s.get("safety"), self.limits
         term = erg.joint_position if erg is not None else None
@@ -298,8 +286,6 @@ class _Pass:
         plant = self.s.get("plant")
         for name in plant.friction.unused if plant is not None else ():
             self.report.warning(("plant", "friction", name), "has no effect with model: none (write model: gaz2019)")
-
-    # ---- collisions ----------------------------------------------------------------------
 
     def collisions(self) -> None:
         """The robot must not start inside a static obstacle or its static margin δ (with the
