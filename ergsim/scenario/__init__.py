@@ -2,11 +2,9 @@
 
 >>> scenario = load_scenario("scenarios/exp1.yaml", overrides=["erg.eta=0.02"])  # doctest: +SKIP
 
-Includes are deep-merged underneath the including file, ``--set`` overrides go on top, every
-key is checked and every problem is reported with its file, line and key path
-(:class:`ScenarioError`); warnings are kept in ``Scenario.warnings``. The keys are pydantic
-models (:mod:`ergsim.scenario.schema`, every key in docs/scenario-reference.md); what reads
-several sections is the semantic pass (:mod:`ergsim.scenario.semantic`).
+Includes are merged underneath, ``--set`` overrides on top; every problem is reported with its
+file, line and key path (:class:`ScenarioError`), warnings kept in ``Scenario.warnings``. Every
+key: docs/scenario-reference.md.
 """
 
 from __future__ import annotations

@@ -1,8 +1,7 @@
 """Whether a scenario's robot starts (or is sent) into a static obstacle, with its body model.
 
-The ERG keeps the robot out of the obstacles it starts out of; started inside one (or inside an
-obstacle's static margin δ), the robot has nowhere admissible to go, and the run says nothing
-useful. So a start there is bad input, and a reference step there a warning.
+Started inside one (or its static margin δ), the robot has nowhere admissible to go and the run
+says nothing useful: a start there is bad input, a reference step there a warning.
 """
 
 from __future__ import annotations
@@ -48,9 +47,7 @@ def _worst(obstacle, points: np.ndarray) -> tuple[str, float]:
 
 
 def _collisions(robot_spec, obstacles_spec, q: np.ndarray) -> Iterator[tuple[str, str, float, float]]:
-    """(obstacle name, body part, clearance m, δ m) of each static obstacle that q puts the body
-    inside or within δ of."""
-
+    """(obstacle name, body part, clearance m, δ m) of each static obstacle q puts the body within δ of."""
     robot = _model(robot_spec)
     points = robot.create_data().body_points(q)
     for kind in KINDS.values():
@@ -64,7 +61,6 @@ def _collisions(robot_spec, obstacles_spec, q: np.ndarray) -> Iterator[tuple[str
 def base_collisions(obstacles_spec) -> Iterator[tuple[str, int, str]]:
     """(obstacles group, index, message) of each static obstacle that cuts into the robot's fixed
     base (link 0) beyond :data:`ergsim.robot.base.BASE_TOLERANCE`: no controller could keep it off."""
-
     for kind in KINDS.values():
         for i, spec in enumerate(getattr(obstacles_spec, kind.group, ())):
             depth = base_depth(lambda body, kind=kind, spec=spec: kind.build(spec, body))
@@ -77,18 +73,15 @@ def base_collisions(obstacles_spec) -> Iterator[tuple[str, int, str]]:
                 )
 
 
-def _model_name(robot_spec) -> str:
-    return "the paper's segments" if robot_spec.radii is None else "its capsules"
-
-
 def starting_collisions(robot_spec, obstacles_spec) -> list[str]:
     """One message per static obstacle that the initial configuration q0 is in, or within δ of."""
     messages = []
+    model = "the paper's segments" if robot_spec.radii is None else "its capsules"
     for name, part, clearance, delta in _collisions(robot_spec, obstacles_spec, robot_spec.q0):
         where = "inside" if clearance < 0.0 else f"within the static margin δ = {delta:g} m of"
         messages.append(
             f"the robot starts {where} obstacle {name!r}: {part} has a clearance of {clearance:.4f} m "
-            f"({_model_name(robot_spec)}); move q0 or the obstacle"
+            f"({model}); move q0 or the obstacle"
         )
     return messages
 

@@ -1,18 +1,15 @@
 """``expect:``, the checks of a run's summary: nested or dotted paths into summary.json.
 
 ``max_violation: {wall: 0.0005}`` and ``max_violation.wall: 0.0005`` are the same check; a
-bare number bounds a metric on its side (:func:`ergsim.summary.is_lower_bound`), a mapping
-``{min, max}`` on both; ``status`` is a run status, ``reflexes`` ``none`` or ``{any_of: [...]}``;
-``windows`` hold checks of metrics measured between two times. Which paths exist depends on
-the scenario's obstacles and people, so the checks are read by the semantic pass
-(:mod:`ergsim.scenario.semantic`) once their names are known.
+number bounds a metric on its side (:func:`ergsim.summary.is_lower_bound`), ``{min, max}`` on
+both. The paths depend on the obstacles and people, so the semantic pass reads the checks.
 """
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Annotated, Any
 
 import pydantic
@@ -27,11 +24,8 @@ from ergsim.summary import is_lower_bound, metric_paths, window_metric_paths
 
 @dataclass(frozen=True)
 class Expectation:
-    """A check of one summary metric (``check``, a dotted path into summary.json).
-
-    ``min``/``max``: bounds on a number; ``equals``: the value of ``status``, or ``"none"`` for
-    ``reflexes`` (no reflex at all); ``any_of``: reflex kinds for ``reflexes``.
-    """
+    """A check of one summary metric (``check``, a dotted path): bounds on a number, the value of
+    ``status`` (``equals``; ``"none"`` for no reflex at all) or the kinds ``reflexes`` may be."""
 
     check: str
     min: float | None = None
@@ -167,7 +161,7 @@ class Reader:
             if times is not None and not times.end > times.start:
                 self.error((*where, "to"), f"must be after from ({fmt(times.start)} s), got {fmt(times.end)}")
             inner = self.checks(where, window, self.window_metrics, WINDOW_KEYS, noun="window check")
-            out.extend(Expectation(f"windows.{i}.{e.check}", e.min, e.max, e.equals, e.any_of) for e in inner)
+            out.extend(replace(e, check=f"windows.{i}.{e.check}") for e in inner)
         return out
 
     def checks(
@@ -206,18 +200,13 @@ class Reader:
                     expected = f"expected a mapping of checks under {excerpt(check)} (e.g. {{{example}: ...}})"
                     self.error(at, f"{expected}, got {show(value)}")
                 else:
+                    head = prefix or check.rpartition(".")[0]
+                    under = [m for m in metrics if m.startswith(f"{head}.")]
+                    tops = [*dict.fromkeys(m.split(".", 1)[0] for m in (*metrics, *prefixes)), *special]
                     if prefix:
-                        hint = suggest(
-                            str(name), [m.removeprefix(f"{prefix}.") for m in metrics if m.startswith(f"{prefix}.")]
-                        )
+                        hint = suggest(str(name), [m.removeprefix(f"{head}.") for m in under])
                     else:
-                        head = check.rpartition(".")[0]
-                        if head in prefixes:
-                            hint = suggest(check, [m for m in metrics if m.startswith(f"{head}.")])
-                        else:
-                            hint = suggest(
-                                check, [*dict.fromkeys(m.split(".", 1)[0] for m in (*metrics, *prefixes)), *special]
-                            )
+                        hint = suggest(check, under if head in prefixes else tops)
                     if not (self.names_failed and _names_an_obstacle(check, self.kinds)):
                         self.error(at, f"unknown {noun} {excerpt(check)}{hint}")
 

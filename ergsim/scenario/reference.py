@@ -1,9 +1,7 @@
 """docs/scenario-reference.md: every key of a scenario file, generated from the models.
 
-``python -m ergsim.scenario.reference`` writes it (``make docs`` does); ``--check`` exits 1 if
-the file is not what the models say. Each row is one key: its path, unit, type and bounds,
-default and description, as declared once in :mod:`ergsim.scenario.schema` (and the obstacle
-kinds', people's, plant's and safety layers' sections).
+``python -m ergsim.scenario.reference`` writes it (``make docs``); ``--check`` exits 1 if it is
+not current. Each row is one key: path, unit, type and bounds, default and description.
 """
 
 from __future__ import annotations

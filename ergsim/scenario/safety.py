@@ -1,12 +1,8 @@
 """The ``safety`` section: which safety layer shapes the applied reference q_v (:mod:`ergsim.safety`).
 
-``method`` picks one of ``erg`` (the default: the ERG of the ``erg`` section), ``nf_only``,
-``ssm``, ``cbf``, ``cbf_torque`` (a torque filter between PD + g and the robot instead of a
-layer that shapes q_v) or ``none``; each method's parameters are a subsection of the same name, every
-key with a default, so ``--set safety.method=ssm`` is a complete scenario. ``none`` is what
-``erg.enabled: false`` has always meant (q_v = q_r), and ``erg.enabled: false`` with the default
-method still means it. ``speed_scale`` and ``acceleration_scale`` shape the nominal motion
-towards q_r that SSM and the CBF start from (:mod:`ergsim.safety.nominal`).
+Each method's parameters are a subsection of its name, every key with a default, so ``--set
+safety.method=ssm`` is a complete scenario; ``none`` is what ``erg.enabled: false`` means (q_v =
+q_r). ``cbf_torque`` filters the torque between PD + g and the robot instead of shaping q_v.
 """
 
 from __future__ import annotations
