@@ -117,10 +117,6 @@ def Text(*, choices: Sequence[str] = (), pattern: str | None = None, why: str = 
     return Annotated[str, Strict(), Field(pattern=None if pattern is None else f"^(?:{pattern})$"), Why(why)]
 
 
-def _as_list(value: Any) -> Any:
-    return value.tolist() if isinstance(value, np.ndarray) else value
-
-
 @dataclasses.dataclass(frozen=True)
 class Length:
     """Metadata of a vector: the lengths it may have (a 7-vector's messages name the joint)."""
@@ -128,23 +124,16 @@ class Length:
     lengths: tuple[int, ...]
 
 
-def _length(lengths: tuple[int, ...]) -> Callable[[list], np.ndarray]:
-    def check(values: list) -> np.ndarray:
-        if len(values) not in lengths:
-            fail(f"expected {' or '.join(map(str, lengths))} values, got {len(values)}")
-        return frozen_array(values)
-
-    return check
-
-
 def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float | None = None) -> Any:
     """A list of finite numbers of a length (or one of several) as a read-only array, entries bounded."""
     lengths = (length,) if isinstance(length, int) else tuple(length)
-    item = Annotated[float, Strict(), Field(gt=gt, ge=ge, allow_inf_nan=False)]
+    wrong = f"expected {' or '.join(map(str, lengths))} values, got {{}}"
     return Annotated[
-        list[item],
-        BeforeValidator(_as_list),
-        AfterValidator(_length(lengths)),
+        list[Annotated[float, Strict(), Field(gt=gt, ge=ge, allow_inf_nan=False)]],
+        BeforeValidator(lambda value: value.tolist() if isinstance(value, np.ndarray) else value),
+        AfterValidator(
+            lambda values: frozen_array(values) if len(values) in lengths else fail(wrong.format(len(values)))
+        ),
         PlainSerializer(lambda array: np.asarray(array).tolist()),
         Length(lengths),
     ]
