@@ -125,7 +125,22 @@ class TraceSpec(Spec):
 
     def load(self):
         """The trace in the robot base frame (a :class:`ergsim.human.MarkerTrace`), cached."""
-        return _load_trace(self)
+        path = None if self.path is None else str(self.path)
+        mtime = 0.0
+        if path is not None:
+            try:
+                mtime = os.stat(path).st_mtime
+            except OSError as error:
+                raise TraceError(path, None, f"cannot read the file: {error.strerror}") from error
+        markers = None if self.markers is None else tuple(sorted(self.markers.items()))
+        keyframes = None
+        if self.keyframes is not None:
+            keyframes = tuple(
+                (k.t, tuple((name, tuple(float(v) for v in p)) for name, p in k.markers.items()))
+                for k in self.keyframes
+            )
+        trace = _cached_trace(self.kind, path, mtime, self.units, markers, keyframes)
+        return trace.transformed(self.rotation, self.translation).started_at(self.start).played_at(self.speed)
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if len(self.given) != 1:
@@ -140,24 +155,6 @@ def _cached_trace(kind: str, path: str | None, mtime: float, units: str, markers
     if kind == "c3d":
         return read_c3d_trace(path, mapping)
     return keyframe_trace([(t, dict(positions)) for t, positions in keyframes])
-
-
-def _load_trace(spec: TraceSpec):
-    path = None if spec.path is None else str(spec.path)
-    mtime = 0.0
-    if path is not None:
-        try:
-            mtime = os.stat(path).st_mtime
-        except OSError as error:
-            raise TraceError(path, None, f"cannot read the file: {error.strerror}") from error
-    markers = None if spec.markers is None else tuple(sorted(spec.markers.items()))
-    keyframes = None
-    if spec.keyframes is not None:
-        keyframes = tuple(
-            (k.t, tuple((name, tuple(float(v) for v in p)) for name, p in k.markers.items())) for k in spec.keyframes
-        )
-    trace = _cached_trace(spec.kind, path, mtime, spec.units, markers, keyframes)
-    return trace.transformed(spec.rotation, spec.translation).started_at(spec.start).played_at(spec.speed)
 
 
 @spec
