@@ -26,20 +26,13 @@ from ergsim.scenario.collisions import base_collisions, starting_collisions, ste
 from ergsim.scenario.errors import OVERRIDE_FILE, Locations, Report, format_key, in_file_order
 from ergsim.scenario.expect import Reader
 from ergsim.scenario.motion import PART_SPECS, PARTS, HumanName, trace_files
-from ergsim.scenario.schema import Document, LimitsSpec, Scenario, TermSpec, range_promise
+from ergsim.scenario.schema import TERM_NAMES, TERMINAL_SETS, Document, LimitsSpec, Scenario, TermSpec, range_promise
 
 RESERVED_NAMES = (
-    "torque",
-    "joint_position",
-    "joint_velocity",
-    "ee_velocity",
+    *TERM_NAMES,
     "ee_linear_velocity",
     "ee_angular_velocity",
-    "terminal_energy",
-    "terminal_clearance",
-    "terminal_joint_range",
-    "terminal_speed",
-    "terminal_torque",
+    *(f"terminal_{name}" for name in TERMINAL_SETS if name != "energy"),
     *(kind.name for kind in KINDS.values() if kind.spec),
 )
 """Names an obstacle may not have: they name constraints or obstacle kinds in summary.json."""
