@@ -25,11 +25,7 @@ def format_key(path: Sequence[str | int]) -> str:
     """``("obstacles", "walls", 0, "d")`` -> ``"obstacles.walls[0].d"``, each key cut at 60 characters."""
     text = ""
     for part in path:
-        if isinstance(part, int):
-            text += f"[{part}]"
-        else:
-            name = shorten(str(part))
-            text += f".{name}" if text else name
+        text += f"[{part}]" if isinstance(part, int) else f".{shorten(str(part))}" if text else shorten(str(part))
     return text
 
 

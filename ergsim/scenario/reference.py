@@ -92,14 +92,9 @@ def _kind(annotation: Any) -> str:
     args = [a for a in get_args(annotation) if a is not type(None)]
     if get_origin(annotation) is Literal:
         return "one of " + ", ".join(str(a) for a in get_args(annotation))
-    if annotation is float:
-        return "number"
-    if annotation is int:
-        return "integer"
-    if annotation is bool:
-        return "true or false"
-    if annotation is str:
-        return "text"
+    for type_, kind in ((float, "number"), (int, "integer"), (bool, "true or false"), (str, "text")):
+        if annotation is type_:
+            return kind
     if len(args) == 1:
         return _kind(args[0]) + " or null"
     if get_origin(annotation) is dict:
