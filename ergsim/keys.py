@@ -379,20 +379,9 @@ UNIT_ATOMS = ("s", "m", "Hz", "rad", "J", "Nm", "kg", "deg", "1")
 _ATOM = re.compile(r"([A-Za-z1]+)[²³]?")
 
 
-def describe_key(root: type, path: KeyPath) -> str | None:
-    """The description of the key at ``path`` below the section ``root``; None if there is none."""
-    if not path or not any(isinstance(p, str) for p in path):
-        return None
-    _, info, _ = field_at(root, path)
-    last = [p for p in path if isinstance(p, str)][-1]
-    owner, _, _ = field_at(root, path[: max(i for i, p in enumerate(path) if isinstance(p, str))], section=True)
-    if info is None or owner is None or last not in owner.__pydantic_fields__:
-        return None
-    return info.description
-
-
 def key_unit(root: type, path: KeyPath) -> str:
     """The unit of a key (``"m"``): its description before the first comma, if a unit; else ""."""
-    head = (describe_key(root, path) or "").split(",", 1)[0].strip()
+    _, info, _ = field_at(root, path)
+    head = (info.description or "" if info is not None else "").split(",", 1)[0].strip()
     atoms = [_ATOM.fullmatch(atom) for word in head.split() for atom in word.split("/")]
     return head if atoms and all(a is not None and a.group(1) in UNIT_ATOMS for a in atoms) else ""
