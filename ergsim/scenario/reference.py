@@ -63,7 +63,7 @@ def _is_list(annotation: Any) -> bool:
         item = stack.pop()
         if get_origin(item) in (tuple, list) and section_of(item) is not None:
             return True
-        stack.extend(a for a in get_args(item) if a is not Ellipsis and isinstance(a, type | object))
+        stack.extend(a for a in get_args(item) if a is not Ellipsis)
     return False
 
 
@@ -72,11 +72,8 @@ def _value(info: FieldInfo, inner: type | None, many: bool) -> str:
     if inner is not None:
         return "list of mappings" if many else "mapping"
     meta = _metadata(info)
-    bounds = []
-    for item in meta:
-        for cls, attribute, sign in ((Gt, "gt", ">"), (Ge, "ge", "≥"), (Lt, "lt", "<"), (Le, "le", "≤")):
-            if isinstance(item, cls):
-                bounds.append(f"{sign} {getattr(item, attribute):g}")
+    signs = ((Gt, "gt", ">"), (Ge, "ge", "≥"), (Lt, "lt", "<"), (Le, "le", "≤"))
+    bounds = [f"{sign} {getattr(item, name):g}" for item in meta for cls, name, sign in signs if isinstance(item, cls)]
     lengths = next((m.lengths for m in meta if isinstance(m, Length)), None)
     base = _kind(info.annotation)
     if lengths is not None:
