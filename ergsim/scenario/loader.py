@@ -294,8 +294,8 @@ def _read_tree(
     implicit = [(files.DEFAULT_CONFIG, ("include",))] if len(chain) == 1 else []
     names = _include_names(problems, locations, data.pop("include")) if "include" in data else implicit
     for name, key in names:
-        line = locations.get(key, (display, None))[1]
-        included = _read_include(problems, display, path, line, key, name, chain)
+        where = (display, locations.get(key, (display, None))[1], format_key(key))
+        included = _read_include(problems, where, path, name, chain)
         if included is not None:
             _merge(merged, merged_locations, *included)
     _forget(locations, ("include",))
@@ -323,17 +323,15 @@ def _include_names(problems: _Problems, locations: Locations, raw: object) -> li
 
 def _read_include(
     problems: _Problems,
-    parent_display: str,
+    where: tuple[str, int | None, str],
     parent: Path,
-    line: int | None,
-    key: KeyPath,
     name: str,
     chain: tuple[tuple[Path, str], ...],
 ) -> tuple[dict, Locations] | None:
-    """An included file (relative to the including one, or a shipped configuration's name) with its includes."""
+    """An included file (relative to the including one, or a shipped configuration's name) with its
+    includes; ``where``: (file, line, key) of its name."""
     target = parent.parent / name
-    display = name if os.path.isabs(name) else os.path.normpath(os.path.join(os.path.dirname(parent_display), name))
-    where = (parent_display, line, format_key(key))
+    display = name if os.path.isabs(name) else os.path.normpath(os.path.join(os.path.dirname(where[0]), name))
     shipped = files.named_config(name) if not target.exists() else None
     if shipped is not None:
         target, display = shipped, f"ergsim/configs/{shipped.name}"
