@@ -358,9 +358,7 @@ def field_at(root: Any, loc: KeyPath, section: bool = False) -> tuple[Any, Any, 
             return (cls, None, None) if not section else (None, None, None)
         info, index = fields[part], None
         cls = section_of(info.annotation) or cls
-    if section:
-        return cls, None, None
-    return cls, info, index
+    return (cls, None, None) if section else (cls, info, index)
 
 
 def section_of(annotation: Any) -> Any:

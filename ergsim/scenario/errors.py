@@ -74,11 +74,8 @@ class Report:
 
     def where(self, path: KeyPath) -> Location:
         """(file, line) of ``path`` or of its nearest located ancestor."""
-        for end in range(len(path), -1, -1):
-            location = self.locations.get(path[:end])
-            if location is not None:
-                return location
-        return None, None
+        located = (self.locations[path[:end]] for end in range(len(path), -1, -1) if path[:end] in self.locations)
+        return next(located, (None, None))
 
     def error(self, path: KeyPath, message: str, severity: str = "error") -> None:
         self.problems.append(Problem(*self.where(path), format_key(path), message, severity))
