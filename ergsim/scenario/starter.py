@@ -1,7 +1,5 @@
-"""A commented starting scenario (``ergsim new``): a reference, the obstacles of the kinds asked
-for, optionally a person and a pose reference, every key explained with its unit, on ergsim's
-default configuration (no ``include:``). What it writes validates and runs as written
-(tests/scenario/test_starter.py runs each choice).
+"""A commented starting scenario (``ergsim new``) on ergsim's default configuration, every key
+explained with its unit; it validates and runs as written (tests/scenario/test_starter.py).
 """
 
 from __future__ import annotations
@@ -109,14 +107,8 @@ def starter_scenario(
     pose: bool = False,
     file: str = "first.yaml",
 ) -> str:
-    """The text of a starting scenario named ``name`` with one obstacle of each kind of
-    ``obstacles`` (:data:`OBSTACLE_KINDS`), a person reaching in (``person``) and an
-    end-effector pose reference instead of joint steps (``pose``); ``file`` is where it will be
-    written (for its first comment).
-
-    Raises:
-        ValueError: an obstacle kind that is not one of :data:`OBSTACLE_KINDS`.
-    """
+    """A starting scenario: an obstacle of each kind of ``obstacles`` (:data:`OBSTACLE_KINDS`, else
+    ValueError), a person reaching in (``person``), a pose reference (``pose``); ``file``: where it goes."""
     unknown = [kind for kind in obstacles if kind not in OBSTACLES]
     if unknown:
         raise ValueError(f"unknown obstacle kind {unknown[0]!r}; expected one of {', '.join(OBSTACLE_KINDS)}")
