@@ -73,6 +73,18 @@ def increasing(items: Sequence[Any], key: str, what: str) -> Iterator[tuple[KeyP
             yield (key, i, "t"), f"{what} must increase strictly: {fmt(item.t)} follows {fmt(before.t)}"
 
 
+def walk(value: Any, path: KeyPath = ()) -> Iterator[tuple[KeyPath, Any]]:
+    """(key path, value) of ``value`` (at ``path``) and of everything in its mappings and lists."""
+    stack = [(path, value)]
+    while stack:
+        here, item = stack.pop()
+        yield here, item
+        if isinstance(item, dict):
+            stack.extend(((*here, k), v) for k, v in item.items())
+        elif isinstance(item, list):
+            stack.extend(((*here, i), v) for i, v in enumerate(item))
+
+
 def frozen_array(values: Sequence[float] | np.ndarray) -> np.ndarray:
     """A read-only float array (the scenario objects are immutable)."""
     array = np.array(values, dtype=float)

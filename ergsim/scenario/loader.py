@@ -20,7 +20,7 @@ import yaml
 
 from ergsim import files
 from ergsim.errors import excerpt, shorten
-from ergsim.keys import plural, show, suggest
+from ergsim.keys import plural, show, suggest, walk
 from ergsim.scenario.errors import (
     OVERRIDE_FILE,
     KeyPath,
@@ -99,8 +99,7 @@ class ScenarioBase:
         if problems.hard or tree is None:
             raise ScenarioError(problems.hard + problems.soft)
         self.document, self.locations = tree
-        #: The key paths that --set (``overrides``) gave a value.
-        self.overridden: set[KeyPath] = set()
+        self.duration_set = False  # by --set (a shorter run drops the later steps)
         report = Report(self.locations)
         report.problems.extend(problems.soft)  # duplicate keys: keep looking for more
         for override in overrides:
@@ -110,7 +109,7 @@ class ScenarioBase:
                 report.problems.extend(exc.problems)
                 continue
             _apply_override(report, self.document, self.locations, key_path, value)
-            self.overridden.add(tuple(key_path))
+            self.duration_set |= key_path == ("duration",)
         self.problems = tuple(report.problems)
 
     def variant(self, assignments: Sequence[Assignment] = ()) -> Scenario:
@@ -118,11 +117,9 @@ class ScenarioBase:
         document, locations = copy.deepcopy(self.document), dict(self.locations)
         report = Report(locations)
         report.problems.extend(self.problems)
-        overridden = set(self.overridden)
         for key_path, value, location in assignments:
             _apply_override(report, document, locations, tuple(key_path), copy.deepcopy(value), location)
-            overridden.add(tuple(key_path))
-        if ("duration",) in overridden:
+        if self.duration_set or any(tuple(key_path) == ("duration",) for key_path, _, _ in assignments):
             _drop_steps_after_the_end(document, locations, report)
         return build_scenario(document, locations, self.path, self.source_text, report)
 
@@ -255,14 +252,7 @@ def _apply_override(
 def _replace(locations: Locations, path: KeyPath, value: object, location: Location = (OVERRIDE_FILE, None)) -> None:
     """Mark ``path`` and everything in ``value`` as set at ``location`` (and nothing else under it)."""
     _forget(locations, path)
-    stack = [(path, value)]
-    while stack:
-        here, item = stack.pop()
-        locations[here] = location
-        if isinstance(item, dict):
-            stack.extend(((*here, k), v) for k, v in item.items())
-        elif isinstance(item, list):
-            stack.extend(((*here, i), v) for i, v in enumerate(item))
+    locations.update((here, location) for here, _ in walk(value, path))
 
 
 def _forget(locations: Locations, path: KeyPath) -> None:

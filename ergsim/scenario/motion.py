@@ -36,6 +36,7 @@ from ergsim.keys import (
     increasing,
     key,
     spec,
+    walk,
 )
 from ergsim.rotations import rotation_from_rpy_deg
 
@@ -70,16 +71,8 @@ TRACE_FILE_KEYS = ("csv", "c3d")
 
 def trace_files(resolved: Any) -> list[tuple[tuple[str | int, ...], str]]:
     """(key path, file) of every trace file of a scenario document: ``(("humans", 0, "trace", "csv"), "op.csv")``."""
-    found: list[tuple[tuple[str | int, ...], str]] = []
-    stack: list[tuple[tuple[str | int, ...], Any]] = [((), resolved)]
-    while stack:
-        path, item = stack.pop()
-        if isinstance(item, dict):
-            if path and path[-1] == "trace":
-                found.extend(((*path, k), item[k]) for k in TRACE_FILE_KEYS if isinstance(item.get(k), str))
-            stack.extend(((*path, k), v) for k, v in item.items())
-        elif isinstance(item, list):
-            stack.extend(((*path, i), v) for i, v in enumerate(item))
+    traces = [(path, item) for path, item in walk(resolved) if path and path[-1] == "trace" and isinstance(item, dict)]
+    found = [((*path, k), item[k]) for path, item in traces for k in TRACE_FILE_KEYS if isinstance(item.get(k), str)]
     return sorted(found, key=lambda entry: [str(p) for p in entry[0]])
 
 
