@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import operator
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -95,10 +96,9 @@ def _absolute_trace_files(document: dict[str, Any], report: Report) -> None:
     for path, name in trace_files(document):
         file, _ = report.where(path)
         folder = Path(file).parent if file and file != OVERRIDE_FILE else Path.cwd()
-        container: Any = document
-        for part in path[:-1]:
-            container = container[part]
-        container[path[-1]] = str(Path(os.path.normpath(folder / name)).absolute())
+        functools.reduce(operator.getitem, path[:-1], document)[path[-1]] = str(
+            Path(os.path.normpath(folder / name)).absolute()
+        )
 
 
 class _Pass:
