@@ -125,7 +125,6 @@ class Reader:
         self, report: Report, obstacle_names: tuple[str, ...], perceived: tuple[str, ...], kinds, names_failed: bool
     ) -> None:
         self.report = report
-        self.names = obstacle_names
         self.metrics = metric_paths(obstacle_names, perceived, tuple(kinds))
         self.window_metrics = window_metric_paths(obstacle_names)
         self.kinds = tuple(kinds)
