@@ -336,7 +336,7 @@ def build_terminal_clearance(world: World) -> list[Constraint]:
     in_dsm = [obstacle for obstacle in world.static_obstacles if obstacle.dsm]
     if "clearance" not in scenario.erg.terminal or not in_dsm:
         return []
-    return [TerminalClearanceConstraint(world.robot, scenario.robot.kp, in_dsm, scenario.erg.terminal_clearance_kappa)]
+    return [TerminalClearanceConstraint(world.robot, scenario.robot.kp, in_dsm, scenario.erg.terminal_clearance.kappa)]
 
 
 def build_terminal_limits(world: World) -> list[Constraint]:

@@ -349,10 +349,6 @@ class ErgSpec(Spec):
         """The five terms by name, in declaration order."""
         return {name: getattr(self, name) for name in TERM_NAMES}
 
-    @property
-    def terminal_clearance_kappa(self) -> float:
-        return self.terminal_clearance.kappa
-
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         for name in ("torque", "joint_velocity", "ee_velocity"):
             margin = getattr(self, name).margin
