@@ -205,13 +205,9 @@ class RobotSpec(RobotBody):
     halt_on_reflex: Flag = key("stop at the first reflex, as the real robot does", False)
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
-        limits = self.limits
-        for joint in limits.outside(self.q0):
-            q, low, high = self.q0[joint], limits.q_min[joint], limits.q_max[joint]
-            yield (
-                ("q0",),
-                f"joint {joint + 1} is outside the joint range: {fmt(q)} rad not in [{fmt(low)}, {fmt(high)}]",
-            )
+        for j in self.limits.outside(self.q0):
+            low, high = fmt(self.limits.q_min[j]), fmt(self.limits.q_max[j])
+            yield ("q0",), f"joint {j + 1} is outside the joint range: {fmt(self.q0[j])} rad not in [{low}, {high}]"
 
 
 @spec
