@@ -169,11 +169,8 @@ class BodyPart(Spec):
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if len(self.MARKERS) == 2 and self.markers[0] == self.markers[1]:
             first, second = self.MARKERS
-            yield (
-                (second,),
-                f"must differ from the {first} marker ({excerpt(self.markers[0])}): "
-                "the cylinder runs from one to the other",
-            )
+            same = f"must differ from the {first} marker ({excerpt(self.markers[0])})"
+            yield (second,), f"{same}: the cylinder runs from one to the other"
 
 
 @spec

@@ -88,11 +88,8 @@ class CBFTorqueSpec(Spec):
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if self.alpha1**2 < 4.0 * self.alpha0:
-            yield (
-                ("alpha0",),
-                f"must be at most alpha1²/4 = {self.alpha1**2 / 4:g} (got {self.alpha0:g}): with complex roots "
-                "the barrier overshoots below 0",
-            )
+            bound = f"must be at most alpha1²/4 = {self.alpha1**2 / 4:g} (got {self.alpha0:g})"
+            yield ("alpha0",), f"{bound}: with complex roots the barrier overshoots below 0"
 
 
 @spec
