@@ -65,12 +65,8 @@ def base_collisions(obstacles_spec) -> Iterator[tuple[str, int, str]]:
         for i, spec in enumerate(getattr(obstacles_spec, kind.group, ())):
             depth = base_depth(lambda body, kind=kind, spec=spec: kind.build(spec, body))
             if depth > BASE_TOLERANCE:
-                yield (
-                    kind.group,
-                    i,
-                    f"obstacle {spec.name!r} cuts {1e3 * depth:.1f} mm into the robot's fixed base (link 0), which "
-                    "no controller can move: move the obstacle",
-                )
+                cuts = f"obstacle {spec.name!r} cuts {1e3 * depth:.1f} mm into the robot's fixed base (link 0)"
+                yield kind.group, i, f"{cuts}, which no controller can move: move the obstacle"
 
 
 def starting_collisions(robot_spec, obstacles_spec) -> list[str]:
@@ -91,10 +87,5 @@ def step_collisions(robot_spec, obstacles_spec, steps: Sequence) -> Iterator[tup
     within its δ: steady-state inadmissible, so the ERG will stop short of it."""
     for i, step in enumerate(steps):
         for name, part, clearance, delta in _collisions(robot_spec, obstacles_spec, step.q):
-            yield (
-                i,
-                (
-                    f"puts {part} {clearance:.4f} m from obstacle {name!r} (δ = {delta:g} m): steady-state "
-                    "inadmissible, the ERG will stop short of it"
-                ),
-            )
+            puts = f"puts {part} {clearance:.4f} m from obstacle {name!r} (δ = {delta:g} m)"
+            yield i, f"{puts}: steady-state inadmissible, the ERG will stop short of it"
