@@ -176,15 +176,14 @@ class _Pass:
             name = human.get("name") if isinstance(human, dict) else None
             if name is None or validate(HumanName, name)[1]:
                 continue
-            for part in (p for p in PARTS if isinstance(human.get(p), dict)):
-                if f"{name}_{part}" in self.names:
+            for obstacle in (f"{name}_{p}" for p in PARTS if isinstance(human.get(p), dict)):
+                if obstacle in self.names:
                     self.error(
-                        ("humans", i, "name"),
-                        f"obstacle name {excerpt(f'{name}_{part}')} (human {excerpt(name)}) is taken",
+                        ("humans", i, "name"), f"obstacle name {excerpt(obstacle)} (human {excerpt(name)}) is taken"
                     )
                 else:
-                    self.names.append(f"{name}_{part}")
-                    self.perceived.append(f"{name}_{part}")
+                    self.names.append(obstacle)
+                    self.perceived.append(obstacle)
 
     def margins(self, path: KeyPath, section: type, raw: object, unit: str = "m") -> None:
         """ζ > δ (:func:`ergsim.erg.constraints.base.check_margins`) of the entry ``raw`` at

@@ -292,9 +292,8 @@ class _Reader:
         for i, group in enumerate(zipped):
             if len({len(axis.values) for axis in group}) > 1:
                 listed = ", ".join(f"{axis.key}: {len(axis.values)}" for axis in group)
-                self.report.error(
-                    ("zip", i), f"the axes of a zip group vary together and need the same length, got {listed}"
-                )
+                message = "the axes of a zip group vary together and need the same length"
+                self.report.error(("zip", i), f"{message}, got {listed}")
         random = ()
         if sweep.random is not None:
             rng = np.random.default_rng(sweep.random.seed)
