@@ -1,10 +1,7 @@
 """What moves around the robot: humans from marker traces, their perception, pose references.
 
-SI units; angles in degrees only where the key says ``_deg``. An example of each section is in
-docs/scenarios.md ("People, perception and pose references"), every key in
-docs/scenario-reference.md. Traces are read once, by the semantic pass of validation (a bad
-trace is bad input: exit 2 naming the file and the marker), and cached, so a run does not read
-them again.
+SI units, degrees only in ``_deg`` keys; examples in docs/scenarios.md. Traces are read once, by
+the semantic pass (a bad trace is bad input, exit 2), and cached for the run.
 """
 
 from __future__ import annotations
@@ -35,18 +32,15 @@ from ergsim.keys import (
     Text,
     Vector,
     fail,
-    fmt,
     frozen_array,
+    increasing,
     key,
     spec,
+    walk,
 )
 from ergsim.rotations import rotation_from_rpy_deg
 
 Vec3 = Vector(3)
-
-# --------------------------------------------------------------------------------------------
-# Traces
-# --------------------------------------------------------------------------------------------
 
 
 def _labels(value: object) -> dict[str, str]:
@@ -76,27 +70,16 @@ TRACE_FILE_KEYS = ("csv", "c3d")
 
 
 def trace_files(resolved: Any) -> list[tuple[tuple[str | int, ...], str]]:
-    """(key path, file) of every trace file a resolved scenario document reads (its paths are
-    absolute), e.g. ``(("humans", 0, "trace", "csv"), "/.../operator.csv")``."""
-    found: list[tuple[tuple[str | int, ...], str]] = []
-    stack: list[tuple[tuple[str | int, ...], Any]] = [((), resolved)]
-    while stack:
-        path, item = stack.pop()
-        if isinstance(item, dict):
-            if path and path[-1] == "trace":
-                found.extend(((*path, k), item[k]) for k in TRACE_FILE_KEYS if isinstance(item.get(k), str))
-            stack.extend(((*path, k), v) for k, v in item.items())
-        elif isinstance(item, list):
-            stack.extend(((*path, i), v) for i, v in enumerate(item))
+    """(key path, file) of every trace file of a scenario document: ``(("humans", 0, "trace", "csv"), "op.csv")``."""
+    traces = [(path, item) for path, item in walk(resolved) if path and path[-1] == "trace" and isinstance(item, dict)]
+    found = [((*path, k), item[k]) for path, item in traces for k in TRACE_FILE_KEYS if isinstance(item.get(k), str)]
     return sorted(found, key=lambda entry: [str(p) for p in entry[0]])
 
 
 @spec
 class TraceSpec(Spec):
-    """A marker trace and how to read it: exactly one of ``csv``, ``c3d`` (files, absolute
-    once loaded) or ``keyframes``. ``kind`` says which, ``path`` is the file (None for
-    keyframes); ``rotation`` (3×3) and ``translation`` (m) map the capture frame into the robot
-    base frame."""
+    """A marker trace: exactly one of ``csv``, ``c3d`` (files, absolute once loaded) or ``keyframes``
+    (``kind``); ``rotation`` (3×3) and ``translation`` (m) map the capture frame to the base frame."""
 
     csv: Text() = key("a CSV file (columns time, <label>_x, _y, _z), relative to the file that says it", None)
     c3d: Text() = key("a C3D file (Vicon Nexus export), relative to the file that says it", None)
@@ -114,12 +97,10 @@ class TraceSpec(Spec):
 
     @property
     def given(self) -> list[str]:
-        """Which of csv, c3d and keyframes are given (valid: exactly one)."""
         return [kind for kind in ("csv", "c3d", "keyframes") if getattr(self, kind) is not None]
 
     @property
     def kind(self) -> str:
-        """``"csv"``, ``"c3d"`` or ``"keyframes"``."""
         return self.given[0]
 
     @property
@@ -137,7 +118,22 @@ class TraceSpec(Spec):
 
     def load(self):
         """The trace in the robot base frame (a :class:`ergsim.human.MarkerTrace`), cached."""
-        return _load_trace(self)
+        path = None if self.path is None else str(self.path)
+        mtime = 0.0
+        if path is not None:
+            try:
+                mtime = os.stat(path).st_mtime
+            except OSError as error:
+                raise TraceError(path, None, f"cannot read the file: {error.strerror}") from error
+        markers = None if self.markers is None else tuple(sorted(self.markers.items()))
+        keyframes = None
+        if self.keyframes is not None:
+            keyframes = tuple(
+                (k.t, tuple((name, tuple(float(v) for v in p)) for name, p in k.markers.items()))
+                for k in self.keyframes
+            )
+        trace = _cached_trace(self.kind, path, mtime, self.units, markers, keyframes)
+        return trace.transformed(self.rotation, self.translation).started_at(self.start).played_at(self.speed)
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if len(self.given) != 1:
@@ -154,34 +150,9 @@ def _cached_trace(kind: str, path: str | None, mtime: float, units: str, markers
     return keyframe_trace([(t, dict(positions)) for t, positions in keyframes])
 
 
-def _load_trace(spec: TraceSpec):
-    path = None if spec.path is None else str(spec.path)
-    mtime = 0.0
-    if path is not None:
-        try:
-            mtime = os.stat(path).st_mtime
-        except OSError as error:
-            raise TraceError(path, None, f"cannot read the file: {error.strerror}") from error
-    markers = None if spec.markers is None else tuple(sorted(spec.markers.items()))
-    keyframes = None
-    if spec.keyframes is not None:
-        keyframes = tuple(
-            (k.t, tuple((name, tuple(float(v) for v in p)) for name, p in k.markers.items())) for k in spec.keyframes
-        )
-    trace = _cached_trace(spec.kind, path, mtime, spec.units, markers, keyframes)
-    return trace.transformed(spec.rotation, spec.translation).started_at(spec.start).played_at(spec.speed)
-
-
-# --------------------------------------------------------------------------------------------
-# Humans
-# --------------------------------------------------------------------------------------------
-
-
 @spec
 class BodyPart(Spec):
-    """A body part as an obstacle (defaults: the paper's): ``delta``, ``zeta`` (m): static margin
-    and influence distance; ``kappa``: DSM gain; ``eta`` (m): repulsion smoothing; ``dsm``:
-    whether it takes part in the DSM. The keys of each part come first."""
+    """A body part as an obstacle (defaults: the paper's); the keys of each part come first."""
 
     delta: NonNegative = key("m, static margin δ", 0.01, kw_only=True)
     zeta: Positive = key("m, influence distance ζ", 0.40, kw_only=True)
@@ -198,11 +169,8 @@ class BodyPart(Spec):
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if len(self.MARKERS) == 2 and self.markers[0] == self.markers[1]:
             first, second = self.MARKERS
-            yield (
-                (second,),
-                f"must differ from the {first} marker ({excerpt(self.markers[0])}): "
-                "the cylinder runs from one to the other",
-            )
+            same = f"must differ from the {first} marker ({excerpt(self.markers[0])})"
+            yield (second,), f"{same}: the cylinder runs from one to the other"
 
 
 @spec
@@ -241,11 +209,8 @@ class LowerArmSpec(BodyPart):
 
 @dataclass(frozen=True)
 class HumanPartSpec:
-    """One body part as the obstacle the ERG avoids, named ``<human>_<part>``: ``part`` is
-    ``head`` (a sphere on ``markers[0]``), ``upper_arm`` (a cylinder shoulder → elbow) or
-    ``lower_arm`` (a cylinder elbow → wrist, the wrist ``wrist_shift`` m beyond the forearm
-    marker along the forearm; None for the others). ``markers``, ``radius``, ``delta``,
-    ``zeta``, ``kappa``, ``eta``, ``dsm``: those of its ``block``."""
+    """One body part (``head``, ``upper_arm``, ``lower_arm``) as the obstacle ``<human>_<part>``;
+    its other attributes are those of its ``block`` (``wrist_shift`` None but for the lower arm)."""
 
     name: str
     part: str
@@ -283,11 +248,6 @@ class HumanSpec(Spec):
             yield (), "give at least one body part: head, upper_arm or lower_arm"
 
 
-# --------------------------------------------------------------------------------------------
-# Perception and pose references
-# --------------------------------------------------------------------------------------------
-
-
 @spec
 class PerceptionSpec(Spec):
     """Perception of moving obstacles and plates; its rate is ``rates.perception``."""
@@ -299,8 +259,7 @@ class PerceptionSpec(Spec):
 
 @spec
 class PlateSpec(Spec):
-    """A hand-held plate of ≥ 3 markers whose pose, ``offset`` m along its normal (oriented
-    towards ``up``), is the end-effector reference (paper Sec. V-D2: 25 cm)."""
+    """A hand-held plate whose pose, ``offset`` along its normal, is the reference (paper Sec. V-D2)."""
 
     trace: TraceSpec = key("where the plate's markers are")
     markers: Names(3, "marker names") = key("at least 3 marker names on the plate")
@@ -314,8 +273,7 @@ class PlateSpec(Spec):
 
 @spec
 class PoseKeyframe(Spec):
-    """From ``t`` (s): end-effector ``position`` (m) and orientation ``rpy_deg`` (deg; as
-    ``rotation``, 3×3), base frame; minimum-jerk position and slerp orientation in between."""
+    """The end-effector pose from ``t`` (base frame); minimum-jerk position and slerp in between."""
 
     t: NonNegative = key("s")
     position: Vec3 = key("m, base frame")
@@ -338,9 +296,7 @@ class IKSpec(Spec):
 
 @spec
 class PoseReferenceSpec(Spec):
-    """An end-effector pose reference (exactly one of ``keyframes`` or ``plate``) and the IK
-    that turns it into q_r at the perception rate: ``ik_iterations`` per tick, damping
-    ``ik_damping``."""
+    """An end-effector pose reference (``keyframes`` or ``plate``) and the IK that turns it into q_r."""
 
     keyframes: Items(PoseKeyframe) = key("the pose at times", None)
     plate: PlateSpec = key("a hand-held plate whose pose is the reference", None)
@@ -361,6 +317,4 @@ class PoseReferenceSpec(Spec):
         elif self.keyframes is not None:
             if not self.keyframes:
                 yield ("keyframes",), "expected at least one keyframe"
-            for i, (before, frame) in enumerate(zip(self.keyframes, self.keyframes[1:], strict=False), 1):
-                if not frame.t > before.t:
-                    yield ("keyframes", i, "t"), f"times must increase strictly: {fmt(frame.t)} follows {fmt(before.t)}"
+            yield from increasing(self.keyframes, "keyframes", "times")

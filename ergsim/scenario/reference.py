@@ -1,9 +1,7 @@
 """docs/scenario-reference.md: every key of a scenario file, generated from the models.
 
-``python -m ergsim.scenario.reference`` writes it (``make docs`` does); ``--check`` exits 1 if
-the file is not what the models say. Each row is one key: its path, unit, type and bounds,
-default and description, as declared once in :mod:`ergsim.scenario.schema` (and the obstacle
-kinds', people's, plant's and safety layers' sections).
+``python -m ergsim.scenario.reference`` writes it (``make docs``); ``--check`` exits 1 if it is
+not current. Each row is one key: path, unit, type and bounds, default and description.
 """
 
 from __future__ import annotations
@@ -65,7 +63,7 @@ def _is_list(annotation: Any) -> bool:
         item = stack.pop()
         if get_origin(item) in (tuple, list) and section_of(item) is not None:
             return True
-        stack.extend(a for a in get_args(item) if a is not Ellipsis and isinstance(a, type | object))
+        stack.extend(a for a in get_args(item) if a is not Ellipsis)
     return False
 
 
@@ -74,11 +72,8 @@ def _value(info: FieldInfo, inner: type | None, many: bool) -> str:
     if inner is not None:
         return "list of mappings" if many else "mapping"
     meta = _metadata(info)
-    bounds = []
-    for item in meta:
-        for cls, attribute, sign in ((Gt, "gt", ">"), (Ge, "ge", "≥"), (Lt, "lt", "<"), (Le, "le", "≤")):
-            if isinstance(item, cls):
-                bounds.append(f"{sign} {getattr(item, attribute):g}")
+    signs = ((Gt, "gt", ">"), (Ge, "ge", "≥"), (Lt, "lt", "<"), (Le, "le", "≤"))
+    bounds = [f"{sign} {getattr(item, name):g}" for item in meta for cls, name, sign in signs if isinstance(item, cls)]
     lengths = next((m.lengths for m in meta if isinstance(m, Length)), None)
     base = _kind(info.annotation)
     if lengths is not None:
@@ -94,14 +89,9 @@ def _kind(annotation: Any) -> str:
     args = [a for a in get_args(annotation) if a is not type(None)]
     if get_origin(annotation) is Literal:
         return "one of " + ", ".join(str(a) for a in get_args(annotation))
-    if annotation is float:
-        return "number"
-    if annotation is int:
-        return "integer"
-    if annotation is bool:
-        return "true or false"
-    if annotation is str:
-        return "text"
+    for type_, kind in ((float, "number"), (int, "integer"), (bool, "true or false"), (str, "text")):
+        if annotation is type_:
+            return kind
     if len(args) == 1:
         return _kind(args[0]) + " or null"
     if get_origin(annotation) is dict:

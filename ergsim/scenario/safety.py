@@ -1,12 +1,8 @@
 """The ``safety`` section: which safety layer shapes the applied reference q_v (:mod:`ergsim.safety`).
 
-``method`` picks one of ``erg`` (the default: the ERG of the ``erg`` section), ``nf_only``,
-``ssm``, ``cbf``, ``cbf_torque`` (a torque filter between PD + g and the robot instead of a
-layer that shapes q_v) or ``none``; each method's parameters are a subsection of the same name, every
-key with a default, so ``--set safety.method=ssm`` is a complete scenario. ``none`` is what
-``erg.enabled: false`` has always meant (q_v = q_r), and ``erg.enabled: false`` with the default
-method still means it. ``speed_scale`` and ``acceleration_scale`` shape the nominal motion
-towards q_r that SSM and the CBF start from (:mod:`ergsim.safety.nominal`).
+Each method's parameters are a subsection of its name, every key with a default, so ``--set
+safety.method=ssm`` is a complete scenario; ``none`` is what ``erg.enabled: false`` means (q_v =
+q_r). ``cbf_torque`` filters the torque between PD + g and the robot instead of shaping q_v.
 """
 
 from __future__ import annotations
@@ -92,11 +88,8 @@ class CBFTorqueSpec(Spec):
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if self.alpha1**2 < 4.0 * self.alpha0:
-            yield (
-                ("alpha0",),
-                f"must be at most alpha1²/4 = {self.alpha1**2 / 4:g} (got {self.alpha0:g}): with complex roots "
-                "the barrier overshoots below 0",
-            )
+            bound = f"must be at most alpha1²/4 = {self.alpha1**2 / 4:g} (got {self.alpha0:g})"
+            yield ("alpha0",), f"{bound}: with complex roots the barrier overshoots below 0"
 
 
 @spec
