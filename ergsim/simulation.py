@@ -60,29 +60,37 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 class StopRequest:
     """While active (main thread only), the first Ctrl-C (or SIGTERM) asks the loop to stop at
     the end of the current control tick, so the log is never cut mid-message; a second one
-    interrupts at once."""
+    interrupts at once. A request the loop did not see (it came after the last tick, while the
+    summary was made) is passed on when the request ends: the signal is raised again for the
+    handler that was there before, so the command (or a pool worker) stops as it would have."""
 
     def __init__(self) -> None:
         self.requested = False
+        self._seen = False
+        self._signal: int | None = None
         self._previous: dict[int, Any] = {}
 
     def __call__(self) -> bool:
+        if self.requested:
+            self._seen = True
         return self.requested
 
     def _handle(self, signum, frame) -> None:
         if self.requested:
             raise KeyboardInterrupt
-        self.requested = True
+        self.requested, self._signal = True, signum
 
     def __enter__(self) -> StopRequest:
         if threading.current_thread() is threading.main_thread():
             self._previous = {number: signal.signal(number, self._handle) for number in STOP_SIGNALS}
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type: object, *exc: object) -> None:
         for number, previous in self._previous.items():
             signal.signal(number, previous)
         self._previous = {}
+        if self.requested and not self._seen and exc_type is None and self._signal is not None:
+            signal.raise_signal(self._signal)
 
 
 class NullLog:

@@ -244,3 +244,25 @@ def test_scene_and_tf_of_a_real_run_validate_against_foxglove_schemas(finished):
     assert len(distances["lines"][0]["points"]) == 4  # one magenta segment per obstacle
     frames = {t["child_frame_id"] for t in contents.messages["/tf"][-1]["transforms"]}
     assert {f"panda_link{i}" for i in range(8)} <= frames
+
+
+@pytest.mark.parametrize("seen", [True, False])
+def test_a_stop_the_loop_did_not_see_is_passed_on(seen: bool) -> None:
+    """Ctrl-C after a run's last tick (while its summary is made) is not lost: when the request
+    ends, the signal goes to the handler that was there before (the command's, or a pool
+    worker's), unless the loop saw it and stopped."""
+    import signal
+
+    from ergsim.simulation import StopRequest
+
+    calls = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: calls.append(signum))
+    try:
+        with StopRequest() as stop:
+            signal.raise_signal(signal.SIGINT)
+            assert stop.requested and not calls
+            if seen:
+                assert stop()
+        assert calls == ([] if seen else [signal.SIGINT])
+    finally:
+        signal.signal(signal.SIGINT, previous)
