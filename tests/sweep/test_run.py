@@ -172,7 +172,15 @@ def test_sigterm_stops_a_parallel_sweep_and_its_workers(tmp_path: Path) -> None:
 def _stop_after_first_row(command: list, rows_file: Path, stop: int) -> tuple[int, str, str, list[int]]:
     """Run ``command`` until ``rows_file`` holds a row, then send it ``stop``; its exit code,
     output, and the processes it had started by then."""
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # as from a terminal: a test suite started in the background (without job control) inherits
+    # SIGINT ignored, and Python keeps ignoring it in the children
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         deadline = time.monotonic() + 300
         while not (rows_file.exists() and rows_file.read_text().count("\n") >= 1):
