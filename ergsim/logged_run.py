@@ -96,7 +96,8 @@ def run_scenario(
         world = build_world(scenario)
     episode = world.start()
     serving = live.serving(scenario.name) if live is not None else nullcontext()
-    with plant_for(episode, mesh=True) as (plant, mesh), StopRequest() as stop, serving as server:
+    # the caller reads RunResult.stop_requested (a Ctrl-C after the last tick): no pass-on
+    with plant_for(episode, mesh=True) as (plant, mesh), StopRequest(pass_on=False) as stop, serving as server:
         prepare_output(directory, scenario.name, force)
         log = RunLog(
             log_path,

@@ -61,10 +61,12 @@ class StopRequest:
     """While active (main thread only), the first Ctrl-C (or SIGTERM) asks the loop to stop at
     the end of the current control tick, so the log is never cut mid-message; a second one
     interrupts at once. A request the loop did not see (it came after the last tick, while the
-    summary was made) is passed on when the request ends: the signal is raised again for the
-    handler that was there before, so the command (or a pool worker) stops as it would have."""
+    summary was made) is passed on when the request ends, unless ``pass_on`` is False (the caller
+    reads :attr:`requested` itself): the signal is raised again for the handler that was there
+    before, so the command (or a pool worker) stops as it would have."""
 
-    def __init__(self) -> None:
+    def __init__(self, pass_on: bool = True) -> None:
+        self.pass_on = pass_on
         self.requested = False
         self._seen = False
         self._signal: int | None = None
@@ -89,7 +91,7 @@ class StopRequest:
         for number, previous in self._previous.items():
             signal.signal(number, previous)
         self._previous = {}
-        if self.requested and not self._seen and exc_type is None and self._signal is not None:
+        if self.pass_on and self.requested and not self._seen and exc_type is None and self._signal is not None:
             signal.raise_signal(self._signal)
 
 

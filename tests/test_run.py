@@ -246,11 +246,12 @@ def test_scene_and_tf_of_a_real_run_validate_against_foxglove_schemas(finished):
     assert {f"panda_link{i}" for i in range(8)} <= frames
 
 
-@pytest.mark.parametrize("seen", [True, False])
-def test_a_stop_the_loop_did_not_see_is_passed_on(seen: bool) -> None:
+@pytest.mark.parametrize(("seen", "pass_on"), [(True, True), (False, True), (False, False)])
+def test_a_stop_the_loop_did_not_see_is_passed_on(seen: bool, pass_on: bool) -> None:
     """Ctrl-C after a run's last tick (while its summary is made) is not lost: when the request
     ends, the signal goes to the handler that was there before (the command's, or a pool
-    worker's), unless the loop saw it and stopped."""
+    worker's), unless the loop saw it and stopped, or the caller reads it itself (``ergsim run``:
+    RunResult.stop_requested)."""
     import signal
 
     from ergsim.simulation import StopRequest
@@ -258,11 +259,11 @@ def test_a_stop_the_loop_did_not_see_is_passed_on(seen: bool) -> None:
     calls = []
     previous = signal.signal(signal.SIGINT, lambda signum, frame: calls.append(signum))
     try:
-        with StopRequest() as stop:
+        with StopRequest(pass_on=pass_on) as stop:
             signal.raise_signal(signal.SIGINT)
             assert stop.requested and not calls
             if seen:
                 assert stop()
-        assert calls == ([] if seen else [signal.SIGINT])
+        assert calls == ([signal.SIGINT] if pass_on and not seen else [])
     finally:
         signal.signal(signal.SIGINT, previous)
