@@ -72,6 +72,7 @@ def run_scenario(
     time_limit_s: float | None = None,
     live: LiveView | None = None,
     instrument=None,
+    pass_on_late_stop: bool = True,
 ) -> RunResult:
     """Simulate ``scenario`` and write its log and summary under ``output_root/<name>/``.
 
@@ -86,7 +87,9 @@ def run_scenario(
     world's errors (bad input), before anything is written. Once the log is open, whatever
     happens ends the run: Ctrl-C with status ``interrupted`` (the first one at the end of the
     current control tick), an exception with ``failed``; either way the log and summary are
-    finalised and the result returned.
+    finalised and the result returned. A Ctrl-C after the last tick (while the summary is made)
+    is passed on once the run is written (:class:`~ergsim.simulation.StopRequest`), unless
+    ``pass_on_late_stop`` is False: the caller then reads :attr:`RunResult.stop_requested`.
     """
     directory = Path(output_root) / scenario.name
     check_output(directory, force)
@@ -96,8 +99,8 @@ def run_scenario(
         world = build_world(scenario)
     episode = world.start()
     serving = live.serving(scenario.name) if live is not None else nullcontext()
-    # the caller reads RunResult.stop_requested (a Ctrl-C after the last tick): no pass-on
-    with plant_for(episode, mesh=True) as (plant, mesh), StopRequest(pass_on=False) as stop, serving as server:
+    stop_request = StopRequest(pass_on=pass_on_late_stop)
+    with plant_for(episode, mesh=True) as (plant, mesh), stop_request as stop, serving as server:
         prepare_output(directory, scenario.name, force)
         log = RunLog(
             log_path,

@@ -84,7 +84,9 @@ def command(
     for scenario, world in zip(loaded, worlds, strict=True):
         progress = Progress(scenario, enabled=not quiet)
         try:
-            result = run_scenario(scenario, output, progress=progress, force=force, world=world, live=view)
+            result = run_scenario(  # a late Ctrl-C: read from the result below, after the run's report
+                scenario, output, progress=progress, force=force, world=world, live=view, pass_on_late_stop=False
+            )
         except (OutputError, ParameterError) as error:
             progress.close()
             fail(str(error))

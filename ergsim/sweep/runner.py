@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import hashlib
 import os
-import signal
 import socket
 import tempfile
 import time
@@ -97,8 +96,6 @@ def _run(case: Case, options: RunOptions, shipped_root: str | None) -> CaseResul
         with tempfile.TemporaryDirectory(prefix="ergsim-case-") as folder:
             result = run_scenario(scenario, Path(folder), time_limit_s=options.timeout_s)
             data = jsonable(result.summary)
-            if result.stop_requested and data.get("status") != "interrupted":  # Ctrl-C after its last tick
-                signal.raise_signal(signal.SIGINT)  # as simulate() passes it on: the sweep stops
             if options.logs == "all" or data.get("status") != "completed":
                 log, summary = result.log.read_bytes(), data
     row = flatten(data)
