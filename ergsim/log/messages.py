@@ -147,7 +147,6 @@ class PackedBlock:
         if counts[0] != 1 or n < 1 or set(counts[1:]) != {n} or len({len(h) for h in heads[1:]}) != 1:
             raise TypeError(f"{layout.fields}: not a time and vectors of one length")
         self.layout = layout
-        self.capacity = capacity
         #: One message's size, bytes.
         self.size = size = layout.struct.size
         message = layout.struct.pack(

@@ -19,6 +19,7 @@ to its last complete chunk (:func:`ergsim.log.reader.read_log`).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -428,7 +429,7 @@ class RunLog:
         write on another channel (so the file keeps the order of the calls), at :meth:`flush` and
         :meth:`close`, or once :data:`JOINT_QUEUE` are queued. The block's checks and encoding
         are vectorised and its messages' bytes made in one go
-        (:meth:`~ergsim.log.messages.PackedDoubles.records`): the 1 kHz path of a run, whose
+        (:class:`~ergsim.log.messages.PackedBlock`): the 1 kHz path of a run, whose
         ticks' arrays are their own (:class:`~ergsim.sim.loop.ControlTick`).
 
         The arrays are kept, not copied: they must not change until written. The time is checked
@@ -454,13 +455,13 @@ class RunLog:
     def write_queued(self) -> None:
         """Write the queued joint states now, in order, a block per layout (4 or 6 vectors)."""
         queue, self._queue = self._queue, []
-        start = 0
-        while start < len(queue):
-            count, end = len(queue[start][2]), start + 1
-            while end < len(queue) and len(queue[end][2]) == count:
-                end += 1
-            self._write_block(queue[start:end])
-            start = end
+        for _, entries in itertools.groupby(queue, key=lambda entry: len(entry[2])):
+            self._write_block(list(entries))
+
+    def _write_queued_before(self, t: float) -> None:
+        """Write the queue if it holds a time before ``t`` (s): the file keeps the calls' order."""
+        if self._queue and self._queue[0][0] < t:
+            self.write_queued()
 
     def _write_block(self, entries: list[tuple[float, int, tuple]]) -> None:
         arrays = [vector for _, _, vectors in entries for vector in vectors]
@@ -542,8 +543,7 @@ class RunLog:
         names of ``delta_terms`` and ``compute_ms`` must be among those declared to RunLog
         (``constraint_names``, ``compute_parts``), and the vectors finite (ParameterError)."""
         t, ns = time_stamp(t)
-        if self._queue and self._queue[0][0] < t:
-            self.write_queued()
+        self._write_queued_before(t)
         vectors = (
             ("q_r", _floats(q_r, "q_r")),
             ("q_v", _floats(q_v, "q_v")),
@@ -589,8 +589,7 @@ class RunLog:
         (ParameterError).
         """
         t, ns = time_stamp(t)
-        if self._queue and self._queue[0][0] < t:
-            self.write_queued()
+        self._write_queued_before(t)
         known, perceived = self._obstacles, self._perceived
         if known is not None and obstacles.keys() - known:
             raise ParameterError("obstacles", _unknown(obstacles.keys() - known, known))
@@ -630,8 +629,7 @@ class RunLog:
         if level not in LOG_LEVELS:
             raise ParameterError("level", f"must be one of {', '.join(LOG_LEVELS)}, got {level!r}")
         t, ns = time_stamp(t)
-        if self._queue and self._queue[0][0] < t:
-            self.write_queued()
+        self._write_queued_before(t)
         self._events.log(
             Log(
                 timestamp=Timestamp(*sec_nsec(ns)),
@@ -648,8 +646,7 @@ class RunLog:
         """Log a foxglove.SceneUpdate (from :mod:`ergsim.log.scene`) on ``topic`` (``/scene``,
         ``/scene/robot`` or ``/scene/body``) at simulation time t (s)."""
         t, ns = time_stamp(t)
-        if self._queue and self._queue[0][0] < t:
-            self.write_queued()
+        self._write_queued_before(t)
         if topic not in self._scenes:
             raise ParameterError("topic", f"must be one of {', '.join(SCENE_TOPICS)}, got {topic!r}")
         if not isinstance(message, SceneUpdate):
@@ -677,8 +674,7 @@ class RunLog:
     def transforms(self, t: float, message: FrameTransforms) -> None:
         """Log a ``/tf`` foxglove.FrameTransforms (:func:`ergsim.log.scene.transforms`) at t (s)."""
         t, ns = time_stamp(t)
-        if self._queue and self._queue[0][0] < t:
-            self.write_queued()
+        self._write_queued_before(t)
         if not isinstance(message, FrameTransforms):
             raise ParameterError("transforms", f"expected a foxglove FrameTransforms, got {type(message).__name__}")
         self._tf.log(message, log_time=ns)
