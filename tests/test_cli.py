@@ -318,7 +318,7 @@ def test_bench_imports_sums_python_s_import_timer_by_package(tmp_path):
     """--imports: a fresh `ergsim run` under -X importtime; the total is the sum of the modules'
     own times, split by package (ergsim's by subpackage), and a run imports neither matplotlib,
     Ray, pyarrow nor foxglove's layouts."""
-    from ergsim.bench.imports import package_of, parse
+    from ergsim.bench.imports import import_times, package_of, parse
 
     assert package_of("ergsim.scenario.schema") == "ergsim.scenario" and package_of("numpy.linalg") == "numpy"
     total, packages = parse(
@@ -334,6 +334,8 @@ def test_bench_imports_sums_python_s_import_timer_by_package(tmp_path):
     assert "imports of `ergsim run " in result.output and " ms (median of 1: " in result.output
     names = [line.split()[0] for line in lines if line.startswith("  ")]
     assert "pinocchio" in names and "ergsim.scenario" in names
-    listed = result.output
-    for heavy in ("matplotlib", "ray", "pyarrow"):
-        assert f"  {heavy} " not in listed
+    # every package the run imported (the table lists the largest ten only)
+    imported = import_times(short_scenario(tmp_path), 0.2, 1).packages_ms
+    assert {"numpy", "pinocchio", "ergsim._pybullet", "foxglove"} <= imported.keys()
+    assert not {"matplotlib", "ray", "pyarrow"} & imported.keys()
+    assert not {"ergsim.plot", "ergsim.jobs", "ergsim.compare"} & imported.keys()

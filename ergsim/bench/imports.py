@@ -1,11 +1,13 @@
 """What ``ergsim run`` imports (``ergsim bench --imports``): Python's own import timer, never asserted.
 
-Each measurement is a fresh interpreter running ``ergsim run SCENARIO`` for one ERG period with
-``python -X importtime`` (every import of the run, also those deferred to the command or the
+Each measurement is a fresh interpreter running ``ergsim run SCENARIO`` to its first ERG tick
+with ``python -X importtime`` (every import of the run, also those deferred to the command or the
 run, until the process ends); the figure is the sum of the modules' own import times (their
-``self`` column), the median over the repeats, and the packages whose imports took the most
-(their ``cumulative`` column, as first imported). The run's other start-up stages (the scenario
-validated, the world built, PyBullet loaded) are ``ergsim bench --whole``'s.
+``self`` column), the median over the repeats, and that sum per package (third-party packages by
+their top-level name, ergsim's by subpackage), the largest first. PyBullet's own line is missing:
+``ergsim._pybullet`` imports it with standard error pointed at /dev/null (its build-time banner),
+and the timer's line goes there too. The run's other start-up stages (the scenario validated,
+the world built, PyBullet loaded) are ``ergsim bench --whole``'s.
 """
 
 from __future__ import annotations
