@@ -34,7 +34,15 @@ def start(tmp_path: Path, *options: str) -> tuple[subprocess.Popen, int]:
     """``ergsim run`` of the short scenario (5 s) with ``--live --port 0``; the port it prints."""
     command = [str(ERGSIM), "run", str(short_scenario(tmp_path)), "-o", str(tmp_path / "out"), "--quiet"]
     command += ["--set", "duration=5", "--live", "--port", "0", *options]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # as from a terminal: a suite started in the background (without job control) inherits SIGINT
+    # ignored, and a Ctrl-C sent before the run installs its handler would be lost
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     line = process.stdout.readline()
     found = re.search(r"ws://127\.0\.0\.1:(\d+) ", line)
     if found is None:
@@ -46,13 +54,19 @@ def start(tmp_path: Path, *options: str) -> tuple[subprocess.Popen, int]:
 async def watch(port: int, seconds: float) -> dict:
     """Connect, subscribe to every channel after ``seconds / 3`` (so the scene written once went out
     before), and collect what arrives for ``seconds``: messages by topic with their log times and
-    the wall time they came, and the broadcast times."""
+    the wall time they came, and the broadcast times. Goes on past ``seconds`` (up to a minute) until
+    a joint state came, so that the caller's Ctrl-C reaches a running loop on a loaded machine."""
     got: dict = {"info": None, "channels": {}, "messages": {}, "times": []}
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL]) as ws:
         assert ws.subprotocol == SUBPROTOCOL
         subscribed = False
         start = time.monotonic()
-        while time.monotonic() - start < seconds:
+
+        def watching() -> bool:
+            elapsed = time.monotonic() - start
+            return elapsed < seconds or (not got["messages"].get("/robot/joint_state") and elapsed < 60.0)
+
+        while watching():
             try:
                 frame = await asyncio.wait_for(ws.recv(), timeout=0.2)
             except TimeoutError:
