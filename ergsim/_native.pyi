@@ -1,7 +1,8 @@
 """Types of ``ergsim._native``, the compiled ERG kernel (src/erg_kernel/bindings.cpp, nanobind).
 
 ergsim/erg/native.py builds a :class:`Kernel` from a Python governor and is its only user; the
-free geometry functions serve the parity tests and the recorder's clearances. Arrays are float64:
+free geometry functions serve the parity tests and the recorder's clearances; the log queues its
+joint states in a :class:`PackedBlock` (ergsim/log/writer.py). Arrays are float64:
 a vector argument takes anything NumPy converts to one (shape (n,), (3,) or (3, 3)), and what
 the kernel returns are new NumPy arrays. tests/erg/test_native_stub.py compares every public name
 and signature here with the built module.
@@ -179,6 +180,44 @@ class KernelParameters:
     max_halvings: int
     speculative_safeguard: bool
     def __init__(self) -> None: ...
+
+class PackedBlock:
+    """The log's queued joint states as protobuf messages of one layout, in a buffer allocated
+    once (ergsim.log.messages.PackedBlock is the Python reference): ``message`` one message's
+    bytes, ``time_offset`` and ``vector_offsets`` where its time and each vector start,
+    ``joints`` each vector's length, ``capacity`` the most messages, times in [0, ``max_time``) s."""
+
+    def __init__(
+        self,
+        message: bytes,
+        time_offset: int,
+        vector_offsets: Sequence[int],
+        joints: int,
+        capacity: int,
+        max_time: float,
+    ) -> None: ...
+    @property
+    def size(self) -> int: ...
+    @property
+    def capacity(self) -> int: ...
+    @property
+    def joints(self) -> int: ...
+    @property
+    def vectors(self) -> int: ...
+    @property
+    def count(self) -> int: ...
+    @property
+    def earliest(self) -> float:
+        """The first queued message's time (s); inf when empty."""
+    def push(self, t: float, q: Array, dq: Array, tau_cmd: Array, tau_applied: Array) -> bool:
+        """Queue a message (float64 vectors, never converted: TypeError else; ValueError for a time
+        outside [0, max_time), another length, a value not finite, a full block); whether full."""
+    def push_measured(
+        self, t: float, q: Array, dq: Array, tau_cmd: Array, tau_applied: Array, q_measured: Array, dq_measured: Array
+    ) -> bool:
+        """:meth:`push` with the measured vectors (the six-vector layout)."""
+    def take(self) -> list[tuple[bytes, int]]:
+        """The queued messages as (bytes, log time ns), in order; the block emptied."""
 
 class Kernel:
     """The compiled ERG tick (NF, the fused DSM rollout, the safeguard) over its model of the robot."""

@@ -136,9 +136,19 @@ class PackedBlock:
     values put in place through two strided views (the times, and the vectors as messages ×
     fields × n). What the queued 1 kHz joint states are written through.
 
+    The compiled ``ergsim._native.PackedBlock`` (what a run's log queues its joint states in) is
+    built from the same layout (:attr:`message`, :attr:`time_offset`, :attr:`vector_offsets`)
+    and gives the same bytes (tests/log/test_native_block.py).
+
     Args:
         layout: the layout (TypeError unless it is of that shape).
         capacity: the most messages in a block.
+
+    Attributes:
+        size: one message's size, bytes.
+        message: one message's bytes, its heads in place and every value 0.
+        time_offset: where the time's 8 bytes start in a message.
+        vector_offsets: where each vector's first double starts in a message.
     """
 
     def __init__(self, layout: PackedDoubles, capacity: int) -> None:
@@ -147,16 +157,18 @@ class PackedBlock:
         if counts[0] != 1 or n < 1 or set(counts[1:]) != {n} or len({len(h) for h in heads[1:]}) != 1:
             raise TypeError(f"{layout.fields}: not a time and vectors of one length")
         self.layout = layout
-        #: One message's size, bytes.
         self.size = size = layout.struct.size
-        message = layout.struct.pack(
+        self.message = layout.struct.pack(
             *(v for head, count in zip(heads, counts, strict=True) for v in (head, *[0.0] * count))
         )
-        self._buffer = np.tile(np.frombuffer(message, np.uint8), capacity)
-        self._times = np.ndarray((capacity,), "<f8", self._buffer, len(heads[0]), (size,))
-        first = len(heads[0]) + 8 + len(heads[1])
+        self.time_offset = len(heads[0])
+        stride = 8 * n + len(heads[1])
+        first = self.time_offset + 8 + len(heads[1])
+        self.vector_offsets = [first + j * stride for j in range(len(counts) - 1)]
+        self._buffer = np.tile(np.frombuffer(self.message, np.uint8), capacity)
+        self._times = np.ndarray((capacity,), "<f8", self._buffer, self.time_offset, (size,))
         shape = (capacity, len(counts) - 1, n)
-        self._vectors = np.ndarray(shape, "<f8", self._buffer, first, (size, 8 * n + len(heads[1]), 8))
+        self._vectors = np.ndarray(shape, "<f8", self._buffer, first, (size, stride, 8))
 
     def encode(self, times: Sequence[float], vectors: np.ndarray) -> bytes:
         """The bytes of m messages (m <= capacity), each :attr:`size` long: ``times`` (s) and

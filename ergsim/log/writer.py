@@ -359,8 +359,15 @@ class RunLog:
         self._joints = -1
         self._joint_heads: tuple[bytes, ...] = ()
         self._joint_pack = None
-        #: Joint states queued (:meth:`queue_joint_state`): (t s, log time ns, the vectors).
+        #: Joint states queued (:meth:`queue_joint_state`) through the checked path: (t s, log
+        #: time ns, the vectors).
         self._queue: list[tuple[float, int, tuple]] = []
+        #: The compiled block the 1 kHz path queues in (``ergsim._native.PackedBlock``, for the
+        #: last layout the checked path wrote; None before it or without the compiled module) and
+        #: whether that layout has the measured vectors. At most one of it and the queue holds
+        #: entries (each is written before the other takes one), so the calls' order is kept.
+        self._native: Any | None = None
+        self._native_measured = False
         #: Per number of vectors (4, or 6 with the measured ones), the block encoder of the
         #: queued joint states (for the fast path's joint count).
         self._blocks: dict[int, messages.PackedBlock] = {}
@@ -392,7 +399,7 @@ class RunLog:
         time and the entries' finiteness (through their sum) and packs the message in one call
         (:class:`~ergsim.log.messages.PackedDoubles`); anything else takes :meth:`_joint_state`,
         which checks each input and names what is wrong (ParameterError)."""
-        if self._queue:
+        if self.queued:
             self.write_queued()
         if (q_measured is None or q_measured is q) and (dq_measured is None or dq_measured is dq):
             try:
@@ -427,16 +434,35 @@ class RunLog:
     ) -> None:
         """:meth:`joint_state`, written later with the joint states queued before it: at the next
         write on another channel (so the file keeps the order of the calls), at :meth:`flush` and
-        :meth:`close`, or once :data:`JOINT_QUEUE` are queued. The block's checks and encoding
-        are vectorised and its messages' bytes made in one go
-        (:class:`~ergsim.log.messages.PackedBlock`): the 1 kHz path of a run, whose
-        ticks' arrays are their own (:class:`~ergsim.sim.loop.ControlTick`).
+        :meth:`close`, or once :data:`JOINT_QUEUE` are queued: the 1 kHz path of a run.
 
-        The arrays are kept, not copied: they must not change until written. The time is checked
-        now; the vectors when written: a block with a vector that is not finite or not of the
-        others' length is written message by message by :meth:`joint_state`, which raises
-        ParameterError for the first bad one (those before it are written, those after it are
-        not)."""
+        Float64 arrays of the layout the log last wrote go into the compiled block
+        (``ergsim._native.PackedBlock``: one call copies the time and the doubles into the block's
+        messages, after checking the time, the lengths and that every value is finite). Anything
+        else, and every call while the other queue holds entries, is kept (the arrays, not
+        copies: they must not change until written, as a run's ticks' arrays do not,
+        :class:`~ergsim.sim.loop.ControlTick`) and written as a block whose checks and encoding
+        are vectorised (:class:`~ergsim.log.messages.PackedBlock`). The time is checked now; such
+        a kept block with a vector that is not finite or not of the others' length is written
+        message by message by :meth:`joint_state`, which raises ParameterError for the first bad
+        one (those before it are written, those after it are not)."""
+        native = self._native
+        if native is not None and not self._queue:
+            try:
+                if (q_measured is None or q_measured is q) and (dq_measured is None or dq_measured is dq):
+                    if not self._native_measured:
+                        if native.push(t, q, dq, tau_cmd, tau_applied):
+                            self._write_native()
+                        return
+                elif self._native_measured:
+                    q_m = q if q_measured is None else q_measured
+                    if native.push_measured(
+                        t, q, dq, tau_cmd, tau_applied, q_m, dq if dq_measured is None else dq_measured
+                    ):
+                        self._write_native()
+                    return
+            except (TypeError, ValueError):
+                pass  # kept for the checked path, which names what is wrong
         t = float(t)
         if not 0.0 <= t < MAX_TIME:
             time_stamp(t)  # raises, naming t
@@ -447,21 +473,38 @@ class RunLog:
         else:
             vectors = (q, dq, tau_cmd, tau_applied, q if q_measured is None else q_measured)
             vectors += (dq if dq_measured is None else dq_measured,)
+        if native is not None and native.count:
+            self._write_native()
         queue = self._queue
         queue.append((t, round(t * 1e9), vectors))
         if len(queue) >= JOINT_QUEUE:
             self.write_queued()
 
+    @property
+    def queued(self) -> int:
+        """The joint states queued and not yet written."""
+        return len(self._queue) + (self._native.count if self._native is not None else 0)
+
     def write_queued(self) -> None:
         """Write the queued joint states now, in order, a block per layout (4 or 6 vectors)."""
+        if self._native is not None and self._native.count:
+            self._write_native()
         queue, self._queue = self._queue, []
         for _, entries in itertools.groupby(queue, key=lambda entry: len(entry[2])):
             self._write_block(list(entries))
 
     def _write_queued_before(self, t: float) -> None:
         """Write the queue if it holds a time before ``t`` (s): the file keeps the calls' order."""
-        if self._queue and self._queue[0][0] < t:
-            self.write_queued()
+        if self._queue:
+            if self._queue[0][0] < t:
+                self.write_queued()
+        elif self._native is not None and self._native.earliest < t:
+            self._write_native()
+
+    def _write_native(self) -> None:
+        log = self._joint_log
+        for data, ns in self._native.take():
+            log(data, ns)
 
     def _write_block(self, entries: list[tuple[float, int, tuple]]) -> None:
         arrays = [vector for _, _, vectors in entries for vector in vectors]
@@ -515,6 +558,11 @@ class RunLog:
         layout = self._layouts.get((n, measured)) or self._layout(n, measured)
         if not measured:  # the fast path's layout is the last seen joint count's
             self._joints, self._joint_heads, self._joint_pack = n, layout.heads, layout.struct.pack
+        native = self._native
+        if not self._closed and (native is None or native.joints != n or self._native_measured != measured):
+            if native is not None and native.count:
+                self._write_native()
+            self._native, self._native_measured = native_block(layout), measured
         args: list = [layout.heads[0], t]
         for head, values in zip(layout.heads[1:], vectors, strict=True):
             args.append(head)
@@ -689,7 +737,7 @@ class RunLog:
     def flush(self) -> None:
         """Write the queued joint states, end the chunk being filled and hand the file's bytes to
         the operating system: a hard kill after this loses nothing written before it."""
-        if self._queue:
+        if self.queued:
             self.write_queued()
         if not self._closed:
             self._mcap.flush()
@@ -711,7 +759,7 @@ class RunLog:
         if status not in STATUSES:
             raise ParameterError("status", f"must be one of {', '.join(STATUSES)}, got {status!r}")
         try:
-            if self._queue:
+            if self.queued:
                 self.write_queued()
         except ParameterError as exc:  # the log is finalised all the same, saying what was not written
             error = f"{error}; {exc}" if error else f"joint states not written: {exc}"
@@ -721,6 +769,7 @@ class RunLog:
         if error is not None:
             record["error"] = str(error)
         self._closed = True
+        self._native = None
         closed = _Closed(self.path)
         self._joint_log = self._erg_log = self._clearance_log = closed
         self._events = self._tf = _ClosedChannel(closed)
@@ -754,6 +803,19 @@ class RunLog:
             self.close("interrupted", error="KeyboardInterrupt")
         else:
             self.close("failed", error=f"{type(exc).__name__}: {exc}")
+
+
+def native_block(layout: messages.PackedDoubles) -> Any | None:
+    """The compiled block of :data:`JOINT_QUEUE` joint states of ``layout``, the same bytes as
+    :class:`~ergsim.log.messages.PackedBlock`'s; None where ``ergsim._native`` is not built."""
+    try:
+        # deferred and optional: the compiled module is built by the install (import ergsim.log stays light)
+        from ergsim import _native
+    except ImportError:
+        return None
+    python = messages.PackedBlock(layout, 1)
+    n = layout.counts[1]
+    return _native.PackedBlock(python.message, python.time_offset, python.vector_offsets, n, JOINT_QUEUE, MAX_TIME)
 
 
 def _tee(logs: list) -> object:

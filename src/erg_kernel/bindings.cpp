@@ -1,6 +1,7 @@
 // ergsim._native: the compiled ERG kernel's Python binding (nanobind). ergsim/erg/native.py builds
 // a Kernel from a Python Governor and is the only user; the free geometry functions are bound for
-// the parity tests and the recorder's clearances.
+// the parity tests and the recorder's clearances; PackedBlock packs the log's queued joint states
+// (ergsim/log/writer.py).
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -12,6 +13,7 @@
 #include <limits>
 
 #include "kernel.hpp"
+#include "packed_block.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -21,6 +23,21 @@ namespace {
 
 using Array = nb::ndarray<double, nb::numpy, nb::c_contig, nb::device::cpu>;
 using OutVector = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+// A joint vector as the log's PackedBlock takes it: float64, 1-D, any stride, never converted.
+using LoggedVector = nb::ndarray<const double, nb::ndim<1>, nb::device::cpu>;
+
+template <std::size_t N>
+bool push_vectors(PackedBlock& block, double t, const LoggedVector* const (&vectors)[N]) {
+  const double* data[N];
+  std::int64_t strides[N];
+  std::size_t lengths[N];
+  for (std::size_t j = 0; j < N; ++j) {
+    data[j] = vectors[j]->data();
+    strides[j] = vectors[j]->stride(0);
+    lengths[j] = vectors[j]->shape(0);
+  }
+  return block.push(t, data, strides, lengths, N);
+}
 
 Body make_body(const std::vector<int>& starts, const std::vector<int>& ends, const Vec& radii, const Vec& point_radii) {
   if (starts.size() != ends.size() || radii.size() != Eigen::Index(starts.size()))
@@ -215,6 +232,45 @@ NB_MODULE(_native, m) {
       .def_rw("safeguarded", &KernelParameters::safeguarded)
       .def_rw("max_halvings", &KernelParameters::max_halvings)
       .def_rw("speculative_safeguard", &KernelParameters::speculative_safeguard);
+
+  // The log's queued joint states (ergsim.log.messages.PackedBlock is the Python reference).
+  nb::class_<PackedBlock>(m, "PackedBlock")
+      .def(
+          "__init__",
+          [](PackedBlock* self, const nb::bytes& message, std::size_t time_offset,
+             const std::vector<std::size_t>& vector_offsets, std::size_t joints, std::size_t capacity, double max_time) {
+            new (self) PackedBlock(std::string(message.c_str(), message.size()), time_offset, vector_offsets, joints,
+                                   capacity, max_time);
+          },
+          "message"_a, "time_offset"_a, "vector_offsets"_a, "joints"_a, "capacity"_a, "max_time"_a)
+      .def_prop_ro("size", &PackedBlock::size)
+      .def_prop_ro("capacity", &PackedBlock::capacity)
+      .def_prop_ro("joints", &PackedBlock::joints)
+      .def_prop_ro("vectors", &PackedBlock::vectors)
+      .def_prop_ro("count", &PackedBlock::count)
+      .def_prop_ro("earliest", &PackedBlock::earliest)
+      .def(
+          "push",
+          [](PackedBlock& b, double t, const LoggedVector& q, const LoggedVector& dq, const LoggedVector& tau_cmd,
+             const LoggedVector& tau_applied) { return push_vectors(b, t, {&q, &dq, &tau_cmd, &tau_applied}); },
+          "t"_a, "q"_a.noconvert(), "dq"_a.noconvert(), "tau_cmd"_a.noconvert(), "tau_applied"_a.noconvert())
+      .def(
+          "push_measured",
+          [](PackedBlock& b, double t, const LoggedVector& q, const LoggedVector& dq, const LoggedVector& tau_cmd,
+             const LoggedVector& tau_applied, const LoggedVector& q_measured, const LoggedVector& dq_measured) {
+            return push_vectors(b, t, {&q, &dq, &tau_cmd, &tau_applied, &q_measured, &dq_measured});
+          },
+          "t"_a, "q"_a.noconvert(), "dq"_a.noconvert(), "tau_cmd"_a.noconvert(), "tau_applied"_a.noconvert(),
+          "q_measured"_a.noconvert(), "dq_measured"_a.noconvert())
+      .def("take", [](PackedBlock& b) {
+        // The queued messages as (bytes, log time ns), in order; the block emptied.
+        std::vector<std::tuple<nb::bytes, std::uint64_t>> out;
+        out.reserve(b.count());
+        for (std::size_t k = 0; k < b.count(); ++k)
+          out.emplace_back(nb::bytes(reinterpret_cast<const char*>(b.message(k)), b.size()), b.log_time(k));
+        b.clear();
+        return out;
+      });
 
   nb::class_<Kernel>(m, "Kernel")
       .def(nb::init<const KernelParameters&>(), "parameters"_a)

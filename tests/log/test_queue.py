@@ -1,5 +1,7 @@
 """The queued 1 kHz joint states (RunLog.queue_joint_state): the same messages as one call each,
-in the calls' order, written as blocks whose bytes are protobuf's; bad vectors named as before."""
+in the calls' order, written as blocks whose bytes are protobuf's; bad vectors named as before.
+Each test of the log runs with the compiled block (ergsim._native.PackedBlock) and without it
+(where the module is not built: the Python PackedBlock alone)."""
 
 from __future__ import annotations
 
@@ -8,8 +10,9 @@ import pytest
 from mcap.reader import make_reader
 
 from ergsim.build import build_world, plant_for
+from ergsim.erg.native import native_module
 from ergsim.errors import ParameterError
-from ergsim.log import LogError, read_log
+from ergsim.log import LogError, read_log, writer
 from ergsim.log.messages import JointState, PackedBlock, PackedDoubles
 from ergsim.log.writer import JOINT_QUEUE
 from ergsim.scenario import load_scenario
@@ -17,6 +20,16 @@ from ergsim.simulation import run_episode
 from tests.paths import SCENARIOS
 
 VECTORS = ("q", "dq", "tau_cmd", "tau_applied", "q_measured", "dq_measured")
+
+
+@pytest.fixture(params=["native", "python"])
+def block(request, monkeypatch) -> str:
+    """Which block the log queues in: the compiled one, or the Python one alone."""
+    if request.param == "native" and native_module() is None:
+        pytest.skip("the compiled kernel is not built")
+    if request.param == "python":
+        monkeypatch.setattr(writer, "native_block", lambda layout: None)
+    return request.param
 
 
 def _states(rng: np.random.Generator, ticks: int, measured: bool) -> list[tuple]:
@@ -29,7 +42,7 @@ def _states(rng: np.random.Generator, ticks: int, measured: bool) -> list[tuple]
 
 
 @pytest.mark.parametrize("measured", [False, True])
-def test_queued_joint_states_are_the_messages_of_one_call_each(new_log, measured: bool) -> None:
+def test_queued_joint_states_are_the_messages_of_one_call_each(new_log, measured: bool, block: str) -> None:
     """Blocks of 4 and 6 vectors (the measured ones on two ticks in three), written when another
     channel writes a later time, at flush and at close: every message as joint_state writes it."""
     rng = np.random.default_rng(3)
@@ -45,8 +58,9 @@ def test_queued_joint_states_are_the_messages_of_one_call_each(new_log, measured
                 log.erg_state(t + 1e-4, state[1], state[1], 0.5, {}, state[2], state[2], {}, 1.0, 1)
         if k == 47:
             queued.flush()
-            assert not queued._queue
-    assert queued._queue  # the last ticks wait for close
+            assert not queued.queued
+    assert queued.queued  # the last ticks wait for close
+    assert (queued._native is not None) == (block == "native")
     expected = read_log(one.close("completed")).messages
     got = read_log(queued.close("completed")).messages
     assert got["/robot/joint_state"] == expected["/robot/joint_state"]
@@ -54,7 +68,7 @@ def test_queued_joint_states_are_the_messages_of_one_call_each(new_log, measured
     assert got["/erg/state"] == expected["/erg/state"] and got["/events"] == expected["/events"]
 
 
-def test_the_file_keeps_time_order(new_log) -> None:
+def test_the_file_keeps_time_order(new_log, block: str) -> None:
     """A later message on another channel writes the queue first: log times never go back."""
     log = new_log()
     q = np.zeros(7)
@@ -67,17 +81,17 @@ def test_the_file_keeps_time_order(new_log) -> None:
     assert times == sorted(times) and len(times) == 33
 
 
-def test_a_full_queue_is_written(new_log) -> None:
+def test_a_full_queue_is_written(new_log, block: str) -> None:
     log = new_log()
     q = np.zeros(7)
     for k in range(JOINT_QUEUE + 5):
         log.queue_joint_state(k * 1e-3, q, q, q, q)
-    assert len(log._queue) == 5
+    assert log.queued == 5
     assert len(read_log(log.close("completed")).messages["/robot/joint_state"]) == JOINT_QUEUE + 5
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, "length"])
-def test_a_bad_vector_is_named_when_its_block_is_written(new_log, bad) -> None:
+def test_a_bad_vector_is_named_when_its_block_is_written(new_log, bad, block: str) -> None:
     """The messages before it are written, it and those after it are not; the error names the
     vector and the entry as joint_state does."""
     log = new_log()
@@ -94,7 +108,38 @@ def test_a_bad_vector_is_named_when_its_block_is_written(new_log, bad) -> None:
     assert [m["t"] for m in contents.messages["/robot/joint_state"]] == [k * 1e-3 for k in range(6)]
 
 
-def test_close_finalises_a_log_whose_queue_holds_a_bad_vector(new_log) -> None:
+@pytest.mark.parametrize("odd", ["nan", "length", "list", "integers", "strided"])
+def test_after_the_first_block_odd_vectors_are_taken_as_before(new_log, odd: str, block: str) -> None:
+    """Once the layout is known (the compiled block takes the ticks), a list, integers or a strided
+    view are written as the same messages, and a vector that is not finite or of another length
+    is named when its block is written, the messages before it written."""
+    log, one = new_log(), new_log("one.mcap")
+    q = np.arange(7.0)
+    wide = np.arange(14.0)
+    odd_tau = {
+        "nan": np.where(np.arange(7) == 2, np.nan, q),
+        "length": q[:6],
+        "list": q.tolist(),
+        "integers": np.arange(7),
+        "strided": wide[::2],
+    }[odd]
+    for k in range(12):
+        tau = odd_tau if k == 7 else q + k
+        if k < 7 or odd not in ("nan", "length"):
+            one.joint_state(k * 1e-3, q, q, tau, q)
+        log.queue_joint_state(k * 1e-3, q, q, tau, q)
+        if k == 0:
+            log.flush()
+            assert (log._native is not None) == (block == "native")
+    if odd in ("nan", "length"):
+        match = r"^tau_cmd: entry 2 is" if odd == "nan" else r"^joint_state: the joint vectors must have one length"
+        with pytest.raises(ParameterError, match=match):
+            log.flush()
+    expected = read_log(one.close("completed")).messages["/robot/joint_state"]
+    assert read_log(log.close("completed")).messages["/robot/joint_state"] == expected
+
+
+def test_close_finalises_a_log_whose_queue_holds_a_bad_vector(new_log, block: str) -> None:
     log = new_log()
     q = np.zeros(7)
     log.queue_joint_state(0.0, q, q, q, q)
@@ -105,7 +150,7 @@ def test_close_finalises_a_log_whose_queue_holds_a_bad_vector(new_log) -> None:
     assert len(contents.messages["/robot/joint_state"]) == 1
 
 
-def test_times_are_checked_at_once_and_a_closed_log_refuses(new_log) -> None:
+def test_times_are_checked_at_once_and_a_closed_log_refuses(new_log, block: str) -> None:
     log = new_log()
     q = np.zeros(7)
     with pytest.raises(ParameterError, match=r"^t: simulation time must be finite and >= 0 s"):
