@@ -2,7 +2,8 @@
 
 ergsim/erg/native.py builds a :class:`Kernel` from a Python governor and is its only user; the
 free geometry functions serve the parity tests and the recorder's clearances; the log queues its
-joint states in a :class:`PackedBlock` (ergsim/log/writer.py). Arrays are float64:
+joint states in a :class:`PackedBlock` and encodes its ERG-rate messages with
+:class:`ErgStateEncoder` and :class:`ClearanceEncoder` (ergsim/log/writer.py). Arrays are float64:
 a vector argument takes anything NumPy converts to one (shape (n,), (3,) or (3, 3)), and what
 the kernel returns are new NumPy arrays. tests/erg/test_native_stub.py compares every public name
 and signature here with the built module.
@@ -218,6 +219,39 @@ class PackedBlock:
         """:meth:`push` with the measured vectors (the six-vector layout)."""
     def take(self) -> list[tuple[bytes, int]]:
         """The queued messages as (bytes, log time ns), in order; the block emptied."""
+
+class ErgStateEncoder:
+    """/erg/state's message (ergsim.ErgState) as protobuf's deterministic serialisation writes it,
+    for the declared ``term_names`` and ``part_names``."""
+
+    def __init__(self, term_names: Sequence[str], part_names: Sequence[str]) -> None: ...
+    def encode(
+        self,
+        t: float,
+        q_r: Array,
+        q_v: Array,
+        delta: object | None,
+        delta_terms: dict,
+        rho_att: Array,
+        rho_rep: Array,
+        compute_ms: dict,
+        step_fraction: object | None,
+        predictions: int,
+    ) -> bytes:
+        """The message's bytes; values None or not finite left out. TypeError for what it does not
+        take without a conversion, ValueError for a name not declared, a vector entry not finite,
+        predictions outside uint32."""
+
+class ClearanceEncoder:
+    """/constraints/clearance's message (ergsim.Clearance) as protobuf's deterministic
+    serialisation writes it, for the declared obstacles (``perceived_names`` among them) and limits."""
+
+    def __init__(
+        self, obstacle_names: Sequence[str], perceived_names: Sequence[str], limit_names: Sequence[str]
+    ) -> None: ...
+    def encode(self, t: float, obstacles: dict, limits: dict) -> bytes:
+        """The message's bytes (obstacles: name → {clearance, mesh_clearance, perceived_clearance,
+        delta}, each None or a float); TypeError, ValueError as ErgStateEncoder.encode."""
 
 class Kernel:
     """The compiled ERG tick (NF, the fused DSM rollout, the safeguard) over its model of the robot."""

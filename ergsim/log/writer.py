@@ -368,6 +368,16 @@ class RunLog:
         #: entries (each is written before the other takes one), so the calls' order is kept.
         self._native: Any | None = None
         self._native_measured = False
+        # The compiled encoders of /erg/state and /constraints/clearance (protobuf's deterministic
+        # bytes, tests/log/test_native_messages.py), for declared names only; None: protobuf's.
+        compiled = compiled_module()
+        self._erg_encoder = self._clearance_encoder = None
+        if compiled is not None and self._terms is not None and self._parts is not None:
+            self._erg_encoder = compiled.ErgStateEncoder(sorted(self._terms), sorted(self._parts))
+        if compiled is not None and self._obstacles is not None and self._limits is not None:
+            self._clearance_encoder = compiled.ClearanceEncoder(
+                sorted(self._obstacles), sorted(self._perceived or ()), sorted(self._limits)
+            )
         #: Per number of vectors (4, or 6 with the measured ones), the block encoder of the
         #: queued joint states (for the fast path's joint count).
         self._blocks: dict[int, messages.PackedBlock] = {}
@@ -589,9 +599,23 @@ class RunLog:
         Δ, the step fraction and the entries of ``delta_terms`` and ``compute_ms`` that are not
         finite (a term is −inf when the prediction diverged) are left out of the message. The
         names of ``delta_terms`` and ``compute_ms`` must be among those declared to RunLog
-        (``constraint_names``, ``compute_parts``), and the vectors finite (ParameterError)."""
+        (``constraint_names``, ``compute_parts``), and the vectors finite (ParameterError).
+
+        With declared names, float64 vectors and dicts of floats (a run's), the compiled encoder
+        writes the message; anything else, and anything it refuses, takes protobuf's path below,
+        which converts or names what is wrong."""
         t, ns = time_stamp(t)
         self._write_queued_before(t)
+        if self._erg_encoder is not None:
+            try:
+                data = self._erg_encoder.encode(
+                    t, q_r, q_v, delta, delta_terms, rho_att, rho_rep, compute_ms, step_fraction, predictions
+                )
+            except (TypeError, ValueError):
+                pass
+            else:
+                self._erg_log(data, ns)
+                return
         vectors = (
             ("q_r", _floats(q_r, "q_r")),
             ("q_v", _floats(q_v, "q_v")),
@@ -634,10 +658,19 @@ class RunLog:
 
         Obstacle and limit names must be among those declared to RunLog (``obstacle_names``,
         ``limit_names``), and ``perceived_clearance`` is for the ``perceived_names`` only
-        (ParameterError).
+        (ParameterError). As for :meth:`erg_state`, the compiled encoder writes a run's message
+        (dicts of floats or None) and protobuf's path below anything else.
         """
         t, ns = time_stamp(t)
         self._write_queued_before(t)
+        if self._clearance_encoder is not None:
+            try:
+                data = self._clearance_encoder.encode(t, obstacles, limits)
+            except (TypeError, ValueError):
+                pass
+            else:
+                self._clearance_log(data, ns)
+                return
         known, perceived = self._obstacles, self._perceived
         if known is not None and obstacles.keys() - known:
             raise ParameterError("obstacles", _unknown(obstacles.keys() - known, known))
@@ -805,17 +838,26 @@ class RunLog:
             self.close("failed", error=f"{type(exc).__name__}: {exc}")
 
 
-def native_block(layout: messages.PackedDoubles) -> Any | None:
-    """The compiled block of :data:`JOINT_QUEUE` joint states of ``layout``, the same bytes as
-    :class:`~ergsim.log.messages.PackedBlock`'s; None where ``ergsim._native`` is not built."""
+def compiled_module() -> Any | None:
+    """``ergsim._native`` (its PackedBlock and message encoders), or None where it is not built:
+    the log then writes every message through its Python path."""
     try:
         # deferred and optional: the compiled module is built by the install (import ergsim.log stays light)
         from ergsim import _native
     except ImportError:
         return None
+    return _native
+
+
+def native_block(layout: messages.PackedDoubles) -> Any | None:
+    """The compiled block of :data:`JOINT_QUEUE` joint states of ``layout``, the same bytes as
+    :class:`~ergsim.log.messages.PackedBlock`'s; None where ``ergsim._native`` is not built."""
+    compiled = compiled_module()
+    if compiled is None:
+        return None
     python = messages.PackedBlock(layout, 1)
     n = layout.counts[1]
-    return _native.PackedBlock(python.message, python.time_offset, python.vector_offsets, n, JOINT_QUEUE, MAX_TIME)
+    return compiled.PackedBlock(python.message, python.time_offset, python.vector_offsets, n, JOINT_QUEUE, MAX_TIME)
 
 
 def _tee(logs: list) -> object:

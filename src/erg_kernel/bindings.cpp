@@ -1,7 +1,7 @@
 // ergsim._native: the compiled ERG kernel's Python binding (nanobind). ergsim/erg/native.py builds
 // a Kernel from a Python Governor and is the only user; the free geometry functions are bound for
 // the parity tests and the recorder's clearances; PackedBlock packs the log's queued joint states
-// (ergsim/log/writer.py).
+// (ergsim/log/writer.py), ErgStateEncoder and ClearanceEncoder its ERG-rate messages.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -10,9 +10,11 @@
 #include <nanobind/stl/variant.h>
 #include <nanobind/stl/vector.h>
 
+#include <cstring>
 #include <limits>
 
 #include "kernel.hpp"
+#include "log_messages.hpp"
 #include "packed_block.hpp"
 
 namespace nb = nanobind;
@@ -25,6 +27,41 @@ using Array = nb::ndarray<double, nb::numpy, nb::c_contig, nb::device::cpu>;
 using OutVector = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 // A joint vector as the log's PackedBlock takes it: float64, 1-D, any stride, never converted.
 using LoggedVector = nb::ndarray<const double, nb::ndim<1>, nb::device::cpu>;
+
+VectorView view_of(const LoggedVector& v) { return VectorView{v.data(), v.stride(0), v.shape(0)}; }
+
+// A value of a logged map: None (not computed: left out) or a float (TypeError for anything
+// else: the caller's checked path converts or names it).
+bool value_of(nb::handle value, double& out) {
+  if (value.is_none()) return false;
+  if (!nb::try_cast<double>(value, out)) throw nb::type_error("a value that is not a float");
+  return true;
+}
+
+// The index among `keys` of a dict's key (ValueError for a name not among them or not a string).
+std::size_t key_index(const MapKeys& keys, nb::handle key) {
+  if (!PyUnicode_Check(key.ptr())) throw std::invalid_argument("a name that is not a string");
+  Py_ssize_t size = 0;
+  const char* text = PyUnicode_AsUTF8AndSize(key.ptr(), &size);
+  if (text == nullptr) throw nb::python_error();
+  const std::size_t i = keys.find(text, std::size_t(size));
+  if (i == keys.size()) throw std::invalid_argument("a name not declared");
+  return i;
+}
+
+void fill(const MapKeys& keys, NamedValues& values, const nb::dict& items) {
+  values.clear();
+  for (auto [key, value] : items) {
+    const std::size_t i = key_index(keys, key);
+    if (value_of(value, values.values[i])) values.present[i] = 1;
+  }
+}
+
+double optional_of(nb::handle value) {
+  double out = std::numeric_limits<double>::quiet_NaN();
+  value_of(value, out);
+  return out;
+}
 
 template <std::size_t N>
 bool push_vectors(PackedBlock& block, double t, const LoggedVector* const (&vectors)[N]) {
@@ -271,6 +308,57 @@ NB_MODULE(_native, m) {
         b.clear();
         return out;
       });
+
+  // The log's ERG-rate messages (protobuf's deterministic serialisation is the reference).
+  nb::class_<ErgStateEncoder>(m, "ErgStateEncoder")
+      .def(nb::init<std::vector<std::string>, std::vector<std::string>>(), "term_names"_a, "part_names"_a)
+      .def(
+          "encode",
+          [](ErgStateEncoder& e, double t, const LoggedVector& q_r, const LoggedVector& q_v, nb::handle delta,
+             const nb::dict& delta_terms, const LoggedVector& rho_att, const LoggedVector& rho_rep,
+             const nb::dict& compute_ms, nb::handle step_fraction, std::int64_t predictions) {
+            fill(e.terms(), e.term_values(), delta_terms);
+            fill(e.parts(), e.part_values(), compute_ms);
+            if (predictions < 0 || predictions > std::int64_t(std::numeric_limits<std::uint32_t>::max()))
+              throw std::invalid_argument("ErgState: predictions outside uint32");
+            const std::string& out = e.encode(t, view_of(q_r), view_of(q_v), optional_of(delta), view_of(rho_att),
+                                              view_of(rho_rep), optional_of(step_fraction),
+                                              std::uint32_t(predictions));
+            return nb::bytes(out.data(), out.size());
+          },
+          "t"_a, "q_r"_a.noconvert(), "q_v"_a.noconvert(), "delta"_a.none(), "delta_terms"_a, "rho_att"_a.noconvert(),
+          "rho_rep"_a.noconvert(), "compute_ms"_a, "step_fraction"_a.none(), "predictions"_a);
+
+  nb::class_<ClearanceEncoder>(m, "ClearanceEncoder")
+      .def(nb::init<std::vector<std::string>, const std::vector<std::string>&, std::vector<std::string>>(),
+           "obstacle_names"_a, "perceived_names"_a, "limit_names"_a)
+      .def(
+          "encode",
+          [](ClearanceEncoder& e, double t, const nb::dict& obstacles, const nb::dict& limits) {
+            static const char* const fields[ClearanceEncoder::kEntryFields] = {"clearance", "mesh_clearance",
+                                                                               "perceived_clearance", "delta"};
+            e.clear();
+            for (auto [name, values] : obstacles) {
+              const std::size_t i = key_index(e.obstacles(), name);
+              if (!PyDict_Check(values.ptr())) throw nb::type_error("an obstacle's values that are not a dict");
+              e.seen()[i] = 1;
+              for (auto [key, value] : nb::borrow<nb::dict>(values)) {
+                if (!PyUnicode_Check(key.ptr())) throw std::invalid_argument("a key that is not a string");
+                const char* text = PyUnicode_AsUTF8(key.ptr());
+                if (text == nullptr) throw nb::python_error();
+                std::size_t f = 0;
+                while (f < ClearanceEncoder::kEntryFields && std::strcmp(text, fields[f]) != 0) ++f;
+                if (f == ClearanceEncoder::kEntryFields) throw std::invalid_argument("an unknown clearance key");
+                if (f == 2 && !e.perceived(i)) throw std::invalid_argument("perceived_clearance of an obstacle not perceived");
+                const std::size_t k = i * ClearanceEncoder::kEntryFields + f;
+                if (value_of(value, e.entries().values[k])) e.entries().present[k] = 1;
+              }
+            }
+            fill(e.limits(), e.limit_values(), limits);
+            const std::string& out = e.encode(t);
+            return nb::bytes(out.data(), out.size());
+          },
+          "t"_a, "obstacles"_a, "limits"_a);
 
   nb::class_<Kernel>(m, "Kernel")
       .def(nb::init<const KernelParameters&>(), "parameters"_a)

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from ergsim.log import RunLog
+from ergsim.erg.native import native_module
+from ergsim.log import RunLog, writer
 from tests.log.helpers import FOXGLOVE_SCHEMAS, NAMES, RESOLVED_YAML, SOURCE_YAML, VERSIONS
 
 
@@ -29,6 +30,17 @@ def foxglove_schema():
 def foxglove_log_schema() -> dict:
     """Foxglove's own Log.json, or a skip when ../shared/foxglove-schemas is absent."""
     return load_foxglove_schema("Log")
+
+
+@pytest.fixture(params=["compiled", "python"])
+def compiled(request, monkeypatch) -> str:
+    """Which path the log writes through: the compiled block and encoders (ergsim._native), or
+    the Python path alone (as where the module is not built)."""
+    if request.param == "compiled" and native_module() is None:
+        pytest.skip("the compiled kernel is not built")
+    if request.param == "python":
+        monkeypatch.setattr(writer, "compiled_module", lambda: None)
+    return request.param
 
 
 @pytest.fixture

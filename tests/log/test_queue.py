@@ -10,9 +10,8 @@ import pytest
 from mcap.reader import make_reader
 
 from ergsim.build import build_world, plant_for
-from ergsim.erg.native import native_module
 from ergsim.errors import ParameterError
-from ergsim.log import LogError, read_log, writer
+from ergsim.log import LogError, read_log
 from ergsim.log.messages import JointState, PackedBlock, PackedDoubles
 from ergsim.log.writer import JOINT_QUEUE
 from ergsim.scenario import load_scenario
@@ -22,14 +21,10 @@ from tests.paths import SCENARIOS
 VECTORS = ("q", "dq", "tau_cmd", "tau_applied", "q_measured", "dq_measured")
 
 
-@pytest.fixture(params=["native", "python"])
-def block(request, monkeypatch) -> str:
+@pytest.fixture
+def block(compiled: str) -> str:
     """Which block the log queues in: the compiled one, or the Python one alone."""
-    if request.param == "native" and native_module() is None:
-        pytest.skip("the compiled kernel is not built")
-    if request.param == "python":
-        monkeypatch.setattr(writer, "native_block", lambda layout: None)
-    return request.param
+    return "native" if compiled == "compiled" else "python"
 
 
 def _states(rng: np.random.Generator, ticks: int, measured: bool) -> list[tuple]:

@@ -1,6 +1,7 @@
 """RunLog writes a finalised MCAP of protobuf channels that reads back exactly, with its metadata
 and attachments; independent readers decode every message (mcap's protobuf decoder, Foxglove's
-own descriptors and JSON Schemas); non-finite numbers are left out, or refused."""
+own descriptors and JSON Schemas); non-finite numbers are left out, or refused. Every test runs
+with the compiled block and encoders and with the Python path alone (the ``compiled`` fixture)."""
 
 from __future__ import annotations
 
@@ -37,6 +38,8 @@ from tests.log.helpers import (
     write_sample,
 )
 from tests.paths import CONFIGS
+
+pytestmark = pytest.mark.usefixtures("compiled")
 
 WRITTEN = ("/robot/joint_state", "/erg/state", "/constraints/clearance", "/events", "/scene", "/tf")
 TOPICS = (*WRITTEN, "/scene/robot", "/scene/body")
