@@ -202,6 +202,26 @@ def test_bench_writes_markdown_headed_by_the_machine_and_commit(tmp_path):
     assert any(line.startswith("| short | python | 20 | 0.2 |") for line in lines), lines
 
 
+def test_bench_log_times_both_paths_side_by_side(tmp_path):
+    """``ergsim bench --log``: each channel's write with the compiled path, the Python path alone
+    and the older JSON one, and a run of the scenario written both ways with their ratio."""
+    from ergsim.erg.native import native_module
+
+    if native_module() is None:
+        pytest.skip("the compiled kernel is not built")
+    result = invoke("bench", "--log", short_scenario(tmp_path), "--duration", "0.3")
+    assert result.exit_code == 0, result.output
+    rows = {line.split()[0]: line.split() for line in result.output.splitlines() if line.startswith(("erg", "clear"))}
+    for channel in ("erg_state", "clearance"):
+        compiled, python, older = (float(v) for v in rows[channel][2:5])
+        assert min(compiled, python, older) > 0, rows[channel]
+    assert "in a run of short (0.3 s simulated" in result.output
+    for path in ("compiled", "Python path"):
+        assert f"  {path}: joint state queued (1 kHz) " in result.output
+        assert f"every channel per 1 kHz tick, {path}: " in result.output
+    assert "  Python path / compiled: " in result.output
+
+
 def test_bench_shorter_than_an_erg_tick(tmp_path):
     result = invoke("bench", short_scenario(tmp_path), "--duration", "0.0001")
     assert result.exit_code == 0, result.output

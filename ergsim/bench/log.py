@@ -3,13 +3,15 @@
 Two measurements in one run:
 
 - :func:`encoding_costs`: the wall time of writing one message of each channel, in the format of
-  this version (:class:`~ergsim.log.RunLog`: protobuf through foxglove-sdk's Rust MCAP writer)
-  and in the older one (a JSON object encoded by Python's ``json`` and added to the Python
+  this version (:class:`~ergsim.log.RunLog`: protobuf through foxglove-sdk's Rust MCAP writer),
+  with the compiled block and encoders (``ergsim._native``) and with the Python path alone, and
+  in the older one (a JSON object encoded by Python's ``json`` and added to the Python
   ``mcap`` writer, as ergsim's writer did before: the same steps, reproduced here as the
   baseline), for messages of Exp. 6's shape (7 joints, 8 DSM terms, 3 perceived obstacles);
 - :func:`run_costs`: the log's observers timed in a real run (the scenario's loop with its log
-  written to a temporary folder): per control tick, the joint state alone and everything the log
-  costs (every channel, the 3-D scene built and written), amortised over the control ticks.
+  written to a temporary folder), with and without the compiled path: per control tick, the
+  joint state alone and everything the log costs (every channel, the 3-D scene built and
+  written), amortised over the control ticks.
 """
 
 from __future__ import annotations
@@ -50,9 +52,11 @@ def _median_us(call: Callable[[int], object], repeats: int) -> float:
 
 @dataclass
 class Costs:
-    """Median µs per message, by channel, for each format."""
+    """Median µs per message, by channel, for each format: this one with the compiled path
+    (``protobuf``) and with the Python path alone (``python``), and the older JSON one."""
 
     protobuf: dict[str, float] = field(default_factory=dict)
+    python: dict[str, float] = field(default_factory=dict)
     json: dict[str, float] = field(default_factory=dict)
 
 
@@ -83,6 +87,27 @@ class _OldJson:
         self.writer.add_message(self.channel, ns, self.encode(message).encode(), ns)
 
 
+def _this_format(log: RunLog, repeats: int, vectors, terms, compute, obstacles, limits, frames, rows) -> dict:
+    """Median µs per message of each channel written to ``log``."""
+    q, dq, tau = vectors
+    erg_repeats = max(1, repeats // 4)
+
+    def queued_block(i: int) -> None:  # ten 1 kHz ticks and the block written at the ERG tick
+        for k in range(10):
+            log.queue_joint_state((10 * i + k) * 1e-3 + 100.0, q, dq, tau, tau)
+        log.write_queued()
+
+    return {
+        "joint_state": _median_us(lambda i: log.joint_state(i * 1e-3, q, dq, tau, tau), repeats),
+        "joint_state_queued": _median_us(queued_block, max(1, repeats // 10)) / 10,
+        "erg_state": _median_us(
+            lambda i: log.erg_state(i * 1e-2 + 1e3, q, q, 0.5, terms, dq, dq, compute, 1.0, 3), erg_repeats
+        ),
+        "clearance": _median_us(lambda i: log.clearance(i * 1e-2 + 1e3, obstacles, limits), erg_repeats),
+        "tf": _median_us(lambda i: log.transforms(i * 1e-2 + 1e3, transforms(i * 1e-2, frames, rows)), erg_repeats),
+    }
+
+
 def encoding_costs(repeats: int = 20_000) -> Costs:
     """Median wall time (µs) of writing one joint state, ERG state and clearance message, and one
     /tf of 10 frames, in both formats."""
@@ -99,34 +124,22 @@ def encoding_costs(repeats: int = 20_000) -> Costs:
     frames = [f"panda_link{i}" for i in range(9)] + ["payload"]
     rows = np.tile([0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0], (len(frames), 1))
     costs = Costs()
-    erg_repeats = max(1, repeats // 4)
-    with tempfile.TemporaryDirectory(prefix="ergsim-bench-") as folder:
-        log = RunLog(
-            Path(folder) / "bench.mcap",
-            "bench",
-            "",
-            None,
-            {},
-            constraint_names=TERMS,
-            obstacle_names=OBSTACLES,
-            perceived_names=OBSTACLES,
-        )
-        costs.protobuf["joint_state"] = _median_us(lambda i: log.joint_state(i * 1e-3, q, dq, tau, tau), repeats)
-
-        def queued_block(i: int) -> None:  # ten 1 kHz ticks and the block written at the ERG tick
-            for k in range(10):
-                log.queue_joint_state((10 * i + k) * 1e-3 + 100.0, q, dq, tau, tau)
-            log.write_queued()
-
-        costs.protobuf["joint_state_queued"] = _median_us(queued_block, max(1, repeats // 10)) / 10
-        costs.protobuf["erg_state"] = _median_us(
-            lambda i: log.erg_state(i * 1e-2, q, q, 0.5, terms, dq, dq, compute, 1.0, 3), erg_repeats
-        )
-        costs.protobuf["clearance"] = _median_us(lambda i: log.clearance(i * 1e-2, obstacles, limits), erg_repeats)
-        costs.protobuf["tf"] = _median_us(
-            lambda i: log.transforms(i * 1e-2, transforms(i * 1e-2, frames, rows)), erg_repeats
-        )
-        log.close("completed")
+    erg_repeats = max(1, repeats // 4)  # the older format's ERG-rate messages
+    for compiled, medians in ((True, costs.protobuf), (False, costs.python)):
+        with tempfile.TemporaryDirectory(prefix="ergsim-bench-") as folder:
+            log = RunLog(
+                Path(folder) / "bench.mcap",
+                "bench",
+                "",
+                None,
+                {},
+                constraint_names=TERMS,
+                obstacle_names=OBSTACLES,
+                perceived_names=OBSTACLES,
+                compiled=compiled,
+            )
+            medians.update(_this_format(log, repeats, (q, dq, tau), terms, compute, obstacles, limits, frames, rows))
+            log.close("completed")
     old = _OldJson()
     floats = old._floats
     costs.json["joint_state"] = _median_us(
@@ -227,9 +240,10 @@ class _TimedLog:
         return call
 
 
-def run_costs(scenario, duration: float, repeats: int = 2000) -> RunCosts:
-    """Run ``scenario`` for ``duration`` s with its log (written to a temporary folder), timing
-    every write of the log; and time building the scene sampler's /tf and /scene messages at q0."""
+def run_costs(scenario, duration: float, repeats: int = 2000, compiled: bool = True) -> RunCosts:
+    """Run ``scenario`` for ``duration`` s with its log (written to a temporary folder, through the
+    compiled path or, ``compiled=False``, the Python one), timing every write of the log; and time
+    building the scene sampler's /tf and /scene messages at q0."""
 
     world = build_world(scenario)
     episode = world.start()
@@ -243,6 +257,7 @@ def run_costs(scenario, duration: float, repeats: int = 2000) -> RunCosts:
             constraint_names=episode.governor.term_names if episode.governor is not None else (),
             obstacle_names=[o.name for o in episode.true_obstacles],
             perceived_names=list(episode.perceived),
+            compiled=compiled,
         )
         timed = _TimedLog(log)
         with plant_for(episode, mesh=True) as (plant, mesh):

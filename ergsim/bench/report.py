@@ -339,7 +339,10 @@ def log_costs(report: Report, scenarios: Sequence[Scenario], duration: float) ->
     load = load_average()
     report.say(measured_on(load, load)[-1])  # the machine, its load and the commit
     costs = encoding_costs()
-    report.say("log writing, median µs per message (Exp. 6's shapes); older = JSON + Python mcap writer")
+    report.say(
+        "log writing, median µs per message (Exp. 6's shapes): this format with the compiled block and "
+        "encoders, with its Python path alone, and the older JSON + Python mcap writer"
+    )
     rates = {
         "joint_state": "1 kHz",
         "joint_state_queued": "1 kHz, blocks of 10",
@@ -348,40 +351,63 @@ def log_costs(report: Report, scenarios: Sequence[Scenario], duration: float) ->
         "tf": "ERG, 10 frames",
     }
     width = 2 + max(len(f"{name} ({rate})") for name, rate in rates.items())
-    report.say(f"{'channel':<{width}}{'this format':>12}{'older':>10}{'older/this':>12}")
-    report.table("channel", "this format (µs)", "older JSON (µs)", "older / this")
+    report.say(
+        f"{'channel':<{width}}{'compiled':>10}{'Python':>9}{'older':>9}{'Python/compiled':>17}{'older/compiled':>16}"
+    )
+    report.table(
+        "channel", "compiled (µs)", "Python path (µs)", "older JSON (µs)", "Python / compiled", "older / compiled"
+    )
     for name, value in costs.protobuf.items():
-        old = costs.json.get(name)
+        python, old = costs.python[name], costs.json.get(name)
         label = f"{name} ({rates[name]})"
-        ratio = f"{old / value:.1f}" if old else ""
-        report.say(f"{label:<{width}}{value:12.2f}{old if old else float('nan'):10.2f}{ratio:>12}")
-        report.row(label, f"{value:.2f}", f"{old:.2f}" if old else "", ratio)
+        ratios = f"{python / value:.1f}", f"{old / value:.1f}" if old else ""
+        older = old if old else float("nan")
+        report.say(f"{label:<{width}}{value:10.2f}{python:9.2f}{older:9.2f}{ratios[0]:>17}{ratios[1]:>16}")
+        report.row(label, f"{value:.2f}", f"{python:.2f}", f"{old:.2f}" if old else "", *ratios)
     for scenario in scenarios:
-        run = run_costs(scenario, duration)
+        runs = {"compiled": run_costs(scenario, duration), "Python path": run_costs(scenario, duration, compiled=False)}
         medians = {
-            "joint state queued (1 kHz)": run.median("queue_joint_state"),
-            "ERG state, with the queued joint states": run.median("erg_state"),
-            "clearance": run.median("clearance"),
-            "/tf (ERG rate)": run.median("transforms"),
-            "/scene (20 Hz)": run.median("scene"),
+            path: {
+                "joint state queued (1 kHz)": run.median("queue_joint_state"),
+                "ERG state, with the queued joint states": run.median("erg_state"),
+                "clearance": run.median("clearance"),
+                "/tf (ERG rate)": run.median("transforms"),
+                "/scene (20 Hz)": run.median("scene"),
+            }
+            for path, run in runs.items()
         }
+        run, python = runs["compiled"], runs["Python path"]
         report.say(f"in a run of {scenario.name} ({run.sim_time:g} s simulated, its log written), median µs per call:")
-        report.say("  " + ", ".join(f"{name} {value:.2f}" for name, value in medians.items()))
+        for path, values in medians.items():
+            report.say(f"  {path}: " + ", ".join(f"{name} {value:.2f}" for name, value in values.items()))
+        for path, each in runs.items():
+            report.say(
+                f"  every channel per 1 kHz tick, {path}: {each.amortised_median_us:.2f} µs (calls × medians), "
+                f"{each.amortised_mean_us:.2f} µs (all the time spent, preemptions and chunk compression included)"
+            )
         report.say(
-            f"  every channel per 1 kHz tick: {run.amortised_median_us:.2f} µs (calls × medians), "
-            f"{run.amortised_mean_us:.2f} µs (all the time spent, preemptions and chunk compression included)"
+            f"  Python path / compiled: {python.amortised_median_us / run.amortised_median_us:.2f} (calls × medians), "
+            f"{python.amortised_mean_us / run.amortised_mean_us:.2f} (all the time spent)"
         )
         report.say(
             f"  building the messages (medians): /tf {run.build_us['tf']:.2f} µs per ERG tick, "
             f"/scene {run.build_us['scene']:.2f} µs per 20 Hz tick"
         )
-        report.table(f"in a run of {scenario.name} ({run.sim_time:g} s)", "µs")
-        for name, value in medians.items():
-            report.row(f"{name}, median per call", f"{value:.2f}")
-        report.row("every channel per 1 kHz tick (calls × medians)", f"{run.amortised_median_us:.2f}")
-        report.row("every channel per 1 kHz tick (all the time spent)", f"{run.amortised_mean_us:.2f}")
-        report.row("building /tf, per ERG tick (median)", f"{run.build_us['tf']:.2f}")
-        report.row("building /scene, per 20 Hz tick (median)", f"{run.build_us['scene']:.2f}")
+        report.table(f"in a run of {scenario.name} ({run.sim_time:g} s)", "compiled (µs)", "Python path (µs)")
+        for name, value in medians["compiled"].items():
+            report.row(f"{name}, median per call", f"{value:.2f}", f"{medians['Python path'][name]:.2f}")
+        report.row(
+            "every channel per 1 kHz tick (calls × medians)",
+            f"{run.amortised_median_us:.2f}",
+            f"{python.amortised_median_us:.2f}",
+        )
+        report.row(
+            "every channel per 1 kHz tick (all the time spent)",
+            f"{run.amortised_mean_us:.2f}",
+            f"{python.amortised_mean_us:.2f}",
+        )
+        report.row("building /tf, per ERG tick (median)", f"{run.build_us['tf']:.2f}", "")
+        report.row("building /scene, per 20 Hz tick (median)", f"{run.build_us['scene']:.2f}", "")
 
 
 def sweeps(report: Report, cases: int, duration: float, executors: tuple[str, ...]) -> None:

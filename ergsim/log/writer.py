@@ -230,6 +230,9 @@ class RunLog:
             message goes to its copy of the channel too. A separate context, so that the scene
             written once can be sent again to a client that subscribes late (:meth:`send_again`)
             without writing it into the file twice.
+        compiled: write a run's messages through ``ergsim._native`` where it is built (the
+            joint states' block, the ERG-rate encoders: the same messages); False: the Python
+            path alone (``ergsim bench --log`` times both).
     """
 
     def __init__(
@@ -248,6 +251,7 @@ class RunLog:
         plant: Mapping[str, str] | None = None,
         robot_description: str | None = None,
         live: foxglove.Context | None = None,
+        compiled: bool = True,
     ) -> None:
         self.path = Path(path)
         constraint_names = names_of("constraint_names", constraint_names)
@@ -370,7 +374,7 @@ class RunLog:
         self._native_measured = False
         # The compiled encoders of /erg/state and /constraints/clearance (protobuf's deterministic
         # bytes, tests/log/test_native_messages.py), for declared names only; None: protobuf's.
-        compiled = compiled_module()
+        self._compiled = compiled = compiled_module() if compiled else None
         self._erg_encoder = self._clearance_encoder = None
         if compiled is not None and self._terms is not None and self._parts is not None:
             self._erg_encoder = compiled.ErgStateEncoder(sorted(self._terms), sorted(self._parts))
@@ -572,7 +576,7 @@ class RunLog:
         if not self._closed and (native is None or native.joints != n or self._native_measured != measured):
             if native is not None and native.count:
                 self._write_native()
-            self._native, self._native_measured = native_block(layout), measured
+            self._native, self._native_measured = native_block(self._compiled, layout), measured
         args: list = [layout.heads[0], t]
         for head, values in zip(layout.heads[1:], vectors, strict=True):
             args.append(head)
@@ -849,10 +853,10 @@ def compiled_module() -> Any | None:
     return _native
 
 
-def native_block(layout: messages.PackedDoubles) -> Any | None:
+def native_block(compiled: Any | None, layout: messages.PackedDoubles) -> Any | None:
     """The compiled block of :data:`JOINT_QUEUE` joint states of ``layout``, the same bytes as
-    :class:`~ergsim.log.messages.PackedBlock`'s; None where ``ergsim._native`` is not built."""
-    compiled = compiled_module()
+    :class:`~ergsim.log.messages.PackedBlock`'s, from ``compiled`` (:func:`compiled_module`);
+    None without it."""
     if compiled is None:
         return None
     python = messages.PackedBlock(layout, 1)

@@ -10,7 +10,7 @@ import pytest
 from ergsim.erg.native import native_module
 from ergsim.log.messages import JointState, PackedBlock, PackedDoubles
 from ergsim.log.schemas import MAX_TIME
-from ergsim.log.writer import JOINT_QUEUE, native_block
+from ergsim.log.writer import JOINT_QUEUE, compiled_module, native_block
 
 VECTORS = ("q", "dq", "tau_cmd", "tau_applied", "q_measured", "dq_measured")
 
@@ -33,7 +33,7 @@ def test_the_same_bytes_and_log_times_as_the_python_block(n: int, measured: bool
     layout = _layout(n, measured)
     count = len(layout.counts) - 1
     reference = PackedBlock(layout, 64)
-    block = native_block(layout)
+    block = native_block(compiled_module(), layout)
     assert (block.size, block.joints, block.vectors, block.capacity) == (reference.size, n, count, JOINT_QUEUE)
     for round_ in range(5):
         m = int(rng.integers(1, 64))
@@ -62,7 +62,7 @@ def test_the_same_bytes_and_log_times_as_the_python_block(n: int, measured: bool
 def test_bad_inputs_are_refused_and_leave_the_block_as_it_was(measured: bool) -> None:
     layout = _layout(7, measured)
     count = len(layout.counts) - 1
-    block = native_block(layout)
+    block = native_block(compiled_module(), layout)
     good = [np.arange(7.0) + j for j in range(count)]
     assert not _push(block, 0.001, good)
     before = block.count
