@@ -10,6 +10,7 @@ so the scene draws it once, locked to that frame.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,8 +43,12 @@ class LinkShape:
     size: np.ndarray | None = None
 
 
-def link_shapes(urdf: str, exclude_frames: frozenset[str] = frozenset()) -> list[LinkShape]:
+@functools.lru_cache(maxsize=4)
+def link_shapes(urdf: str, exclude_frames: frozenset[str] = frozenset()) -> tuple[LinkShape, ...]:
     """The collision shapes of every link of ``urdf`` (text), except those of ``exclude_frames``.
+
+    Loaded once per process and URDF (loading the meshes takes 40-70 ms here: the runs of a sweep
+    or campaign in one worker share them); their arrays are read-only.
 
     Raises ValueError for a shape of a kind ergsim does not draw (a convex hull, a height field).
     """
@@ -76,7 +81,11 @@ def link_shapes(urdf: str, exclude_frames: frozenset[str] = frozenset()) -> list
             shapes.append(LinkShape(frame.name, item.name, pose, "cylinder", size=size))
         else:
             raise ValueError(f"{item.name}: cannot draw a collision shape of type {type(shape).__name__}")
-    return shapes
+    for each in shapes:
+        for array in (each.pose, each.vertices, each.triangles, each.size):
+            if array is not None:
+                array.flags.writeable = False
+    return tuple(shapes)
 
 
 def stl(vertices: np.ndarray, triangles: np.ndarray, header: str = "ergsim") -> bytes:

@@ -401,6 +401,17 @@ def test_body_draws_the_capsules_at_their_radii(models) -> None:
 # -- /scene/robot ---------------------------------------------------------------------------------
 
 
+def test_link_shapes_are_loaded_once_per_urdf_and_read_only(models) -> None:
+    urdf = models["paper"].description.urdf
+    shapes = link_shapes(urdf, frozenset({PAYLOAD_LINK}))
+    assert link_shapes(urdf, frozenset({PAYLOAD_LINK})) is shapes
+    assert link_shapes(urdf) is not shapes  # another key
+    mesh = next(shape for shape in shapes if shape.kind == "mesh")
+    for array in (mesh.pose, mesh.vertices, mesh.triangles):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 0
+
+
 @pytest.mark.parametrize("name", ["paper", "capsules", "hand"])
 def test_robot_meshes_are_the_urdf_s_collision_meshes_in_their_link_frames(models, name: str) -> None:
     model = models[name]
