@@ -146,6 +146,10 @@ Kernel::Kernel(const KernelParameters& parameters) : parameters_(parameters) {
 
 Kernel::~Kernel() {
   if (!worker_.joinable()) return;
+  if (::getpid() != owner_pid_) {  // a fork()ed child: the thread is the parent's; never join it
+    new std::thread(std::move(worker_));  // left undestroyed on purpose (its destructor would terminate)
+    return;
+  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
@@ -913,7 +917,7 @@ Kernel::TickResult Kernel::tick(const Vec& q, const Vec& dq, const Vec& q_v, con
   } end_speculation{*this};
   // Not when q_v = q_r: then the full step is 0 and no candidate is tested (when to speculate
   // only decides the time, never the result).
-  if (worker_.joinable() && parameters_.safeguarded && q.size() == n_ && dq.size() == n_ && q_r.size() == n_ &&
+  if (speculating() && parameters_.safeguarded && q.size() == n_ && dq.size() == n_ && q_r.size() == n_ &&
       (rho_rep.array() == 0.0).all() && !(q_r.array() == q_v.array()).all())
     start_speculation(q, dq, q_r);
   const DsmResult main = dsm(rollout_, q, dq, q_v, false, false, terms, nullptr);

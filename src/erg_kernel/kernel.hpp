@@ -35,6 +35,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <unistd.h>
 #include <variant>
 #include <vector>
 
@@ -407,6 +408,11 @@ class Kernel {
   SpeculationState state_ = SpeculationState::idle;
   bool stop_ = false;
   long speculative_used_ = 0, speculative_discarded_ = 0, speculative_unstarted_ = 0;
+  // The process the worker thread runs in: a child made by fork() has no such thread (nor may it
+  // touch the mutex, which the thread may have held at the fork), so it ticks on one thread, the
+  // same results, and never joins it.
+  pid_t owner_pid_ = ::getpid();
+  bool speculating() const { return worker_.joinable() && ::getpid() == owner_pid_; }
   std::thread worker_;  // last: started once every member it reads is built
 };
 

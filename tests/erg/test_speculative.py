@@ -12,6 +12,8 @@ with both the used and the discarded speculation counted (so the comparison is n
 from __future__ import annotations
 
 import json
+import os
+import time
 
 import numpy as np
 import pytest
@@ -166,3 +168,40 @@ def test_a_run_is_the_same_with_and_without_the_speculation(tmp_path, name) -> N
     }
     assert on_counts["used"] + on_counts["discarded"] > 0
     assert off_counts == {"used": 0, "discarded": 0, "unstarted": 0}
+
+
+def test_a_forked_child_ticks_on_one_thread_with_the_same_results(pairs, limits) -> None:
+    """A kernel carried into a child by fork() (multiprocessing's default on Linux) has no worker
+    thread there: the child's ticks run the acceptance rollout themselves, bit for bit the
+    parent's, and the child exits without joining the parent's thread (it used to hang)."""
+    setup, _ = pairs[0]
+    rng = np.random.default_rng(31)
+    cases = [_landing_case(setup, rng, limits) for _ in range(12)]
+    expected = np.concatenate([setup.twin.update(*case).q_v for case in cases])
+    read, write = os.pipe()
+    child = os.fork()
+    if child == 0:  # the child: tick, send q_v back, leave without Python's clean-up
+        code = 1
+        try:
+            os.close(read)
+            got = np.concatenate([setup.twin.update(*case).q_v for case in cases])
+            os.write(write, got.tobytes())
+            code = 0
+        finally:
+            os._exit(code)
+    os.close(write)
+    deadline, status = time.monotonic() + 60, None
+    while status is None and time.monotonic() < deadline:
+        pid, code = os.waitpid(child, os.WNOHANG)
+        status = code if pid else None
+        time.sleep(0.05)
+    if status is None:
+        os.kill(child, 9)
+        os.waitpid(child, 0)
+    data = b""
+    while chunk := os.read(read, 1 << 16):
+        data += chunk
+    os.close(read)
+    assert status == 0, "the forked child hung or failed"
+    assert np.array_equal(np.frombuffer(data), expected)
+    assert setup.twin.speculation["used"] > 0  # the parent's ticks did use the second thread
