@@ -93,7 +93,10 @@ class LogWriter:
         if self.environment is not None:
             for event in self.environment.drain_events():
                 log.event(event.t, event.kind, event.message, event.level, event.data)
-        if self._previous_q_r is None or not np.array_equal(tick.q_r, self._previous_q_r):
+        # q_r is the same array while it holds (the references return theirs, never changed in place)
+        if tick.q_r is not self._previous_q_r and (
+            self._previous_q_r is None or not np.array_equal(tick.q_r, self._previous_q_r)
+        ):
             if self._previous_q_r is not None and self.environment is None:
                 log.event(
                     t,
