@@ -466,11 +466,11 @@ def transforms(t: float, children: Sequence[str], xyzquat: np.ndarray, parent: s
         raise ParameterError("xyzquat", "values must be finite")
     if len(set(children)) != len(children) or parent in children:
         raise ParameterError("children", f"child frames must be unique and not {parent!r}, got {list(children)}")
-    stamp = sec_nsec(ns)
+    stamp = Timestamp(*sec_nsec(ns))  # one for all (each transform takes a copy)
     return FrameTransforms(
         transforms=[
             FrameTransform(
-                timestamp=Timestamp(*stamp),
+                timestamp=stamp,
                 parent_frame_id=parent,
                 child_frame_id=child,
                 translation=Vector3(x=x, y=y, z=z),
