@@ -37,7 +37,7 @@ from ergsim.scenario.errors import OVERRIDE_FILE
 from ergsim.scenario.loader import ScenarioBase
 from ergsim.scenario.motion import trace_files
 from ergsim.scenario.safety import METHODS
-from ergsim.sim.status import REFLEX_KINDS
+from ergsim.sim.status import COMPLETED, HALTED_BY_REFLEX, REFLEX_KINDS
 from ergsim.sweep.cases import Case
 from ergsim.tables import markdown_table
 
@@ -244,13 +244,14 @@ def scenario_table(rows: Sequence[dict[str, Any]]) -> str:
 
 
 def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
-    """Per method over the random scenes: runs, violations beyond :data:`VIOLATION_TOLERANCE`
+    """Per method over the random scenes: runs, those that failed (an error, a time limit, an
+    interruption) and those a Franka reflex halted, violations beyond :data:`VIOLATION_TOLERANCE`
     (segment model and meshes), the worst, limits exceeded, the scenes whose robot settled (a
     time to reach: q came and stayed within 0.02 rad of where q_v ended) and the median time
     to reach, the median least clearance and the bench's tick (the median of the benched
     scenes' medians, and the rate)."""
     columns = (
-        "method", "scenes", "failed", "violations", "worst violation (mm)", "mesh violations",
+        "method", "scenes", "failed", "halted by a reflex", "violations", "worst violation (mm)", "mesh violations",
         "runs exceeding a limit", "settled", "median time to reach (s)", "median least clearance (mm)",
         "tick p50, bench (ms @ rate)",
     )  # fmt: skip
@@ -266,7 +267,8 @@ def campaign_table(rows: Sequence[dict[str, Any]]) -> str:
         rates = [r["bench_rate_hz"] for r in done if r.get("bench_rate_hz") is not None]
         cells = [
             len(mine),
-            sum(r.get("status") != "completed" for r in mine),
+            sum(r.get("status") not in (COMPLETED, HALTED_BY_REFLEX) for r in mine),
+            sum(r.get("status") == HALTED_BY_REFLEX for r in mine),
             sum(v > VIOLATION_TOLERANCE for v in violations),
             _cell(max(violations, default=0.0), 1e3),
             sum(m > VIOLATION_TOLERANCE for m in meshes),

@@ -126,3 +126,21 @@ def test_compare_runs_the_limits_campaigns_scenes_per_method(tmp_path):
     assert lines["none"][3].startswith("1 (") and not lines["none"][7].startswith("0 ")
     rows = [json.loads(line) for line in (out / "limits" / "rows.jsonl").read_text().splitlines()]
     assert sorted((r["scenario"], r["method"]) for r in rows) == [("limits_1", "erg"), ("limits_1", "none")]
+
+
+def test_the_campaign_table_counts_reflex_halts_apart_from_failures():
+    """A run a Franka reflex halted (robot.halt_on_reflex) is its own column, not a failure."""
+    from ergsim.compare import campaign_table
+
+    base = {"method": "erg", "static_violation": 0.0, "least_clearance": 0.1}
+    rows = [
+        {**base, "status": "completed"},
+        {**base, "status": "halted_by_reflex"},
+        {**base, "status": "halted_by_reflex"},
+        {"method": "erg", "status": "failed"},
+        {"method": "erg", "status": "timed_out"},
+    ]
+    header, _, row = campaign_table(rows).splitlines()[:3]
+    names, values = ([c.strip() for c in line.strip("|").split("|")] for line in (header, row))
+    cells = dict(zip(names, values, strict=True))
+    assert (cells["scenes"], cells["failed"], cells["halted by a reflex"]) == ("5", "2", "2")
