@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -486,9 +487,10 @@ TIMING_COLUMNS = (
 _NOT_IN_ROWS = ("scenario", "log", "expectations", "reflexes", "episodes")
 
 
-#: Summary entries that are lists of names: one comma-separated column each in a row ("" for
-#: none), so every row of a sweep has the same columns whatever the lists' lengths.
-NAME_LISTS = ("end_short.holding", "end_short.repelled_by")
+#: Summary entries that are lists of names (EndShort's fields of type list[str]): one
+#: comma-separated column each in a row ("" for none), so every row of a sweep has the same
+#: columns whatever the lists' lengths.
+NAME_LISTS = tuple(f"end_short.{name}" for name, kind in typing.get_type_hints(EndShort).items() if kind == list[str])
 
 
 def flatten(summary: dict[str, Any]) -> dict[str, Any]:
