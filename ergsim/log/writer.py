@@ -68,6 +68,9 @@ from ergsim.sim.status import STATUSES
 #: Uncompressed size at which a chunk is compressed and written, bytes. A hard kill loses at
 #: most this much (about half a second of a 1 kHz run).
 CHUNK_SIZE = 256 * 1024
+#: zstd's level for the chunks: its fastest, 1 (the default, 3, took about 2.5 µs more per 1 kHz
+#: tick of a run to compress Exp. 6's chunks; the 30 s log is 2 % larger: 9.05 against 8.85 MB).
+COMPRESSION_LEVEL = 1
 #: Joint states :meth:`RunLog.queue_joint_state` keeps at most before it writes them (a run's
 #: ERG-rate channels write them every ERG period, long before).
 JOINT_QUEUE = 1000
@@ -287,7 +290,11 @@ class RunLog:
         #: The foxglove-sdk context of the log's channels (a live view serves it too).
         self.context = foxglove.Context()
         options = MCAPWriteOptions(
-            compression=MCAPCompression.Zstd, chunk_size=CHUNK_SIZE, compression_threads=0, profile=""
+            compression=MCAPCompression.Zstd,
+            compression_level=COMPRESSION_LEVEL,
+            chunk_size=CHUNK_SIZE,
+            compression_threads=0,
+            profile="",
         )
         try:
             self._mcap = foxglove.open_mcap(
