@@ -21,6 +21,21 @@ def terminate_as_interrupt(signum: int, frame: object) -> None:
     raise Terminated
 
 
+def interrupt_inside(error: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C (or SIGTERM, :class:`Terminated`) that ``error`` wraps, if any: a library that
+    calls back into Python (pydantic's serializers) turns a KeyboardInterrupt raised there into an
+    error of its own, whose cause or context it is. A caller that makes a failure of an error
+    raises this instead, so that the interruption is not taken for a failure."""
+    seen: set[int] = set()
+    cause: BaseException | None = error
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return cause
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return None
+
+
 class ParameterError(ErgsimError, ValueError):
     """A quantity given to ergsim is malformed: wrong length, non-finite, out of range.
 

@@ -25,7 +25,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from ergsim.errors import ErgsimError, Terminated
+from ergsim.errors import ErgsimError, Terminated, interrupt_inside
 
 #: Times the unfinished jobs of a dead worker are run again.
 RETRIES = 1
@@ -116,6 +116,8 @@ def run_jobs(
             except KeyboardInterrupt:
                 raise Interrupted(results) from None
             except Exception as error:
+                if interrupt_inside(error) is not None:  # a Ctrl-C a library wrapped
+                    raise Interrupted(results) from None
                 result = on_error(job, f"{type(error).__name__}: {error}")
             if interrupted(result):
                 raise Interrupted(results)

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import ergsim
+from ergsim.errors import interrupt_inside
 from ergsim.log import jsonable
 from ergsim.logged_run import run_scenario
 from ergsim.scenario import scenario_from_document
@@ -77,6 +78,9 @@ def run_case(case: Case, options: RunOptions, shipped_root: str | None = None) -
     try:
         result = _run(case, options, shipped_root)
     except Exception as error:  # a case that cannot be built is a failed row, never a lost sweep
+        interrupt = interrupt_inside(error)
+        if interrupt is not None:  # Ctrl-C while pydantic (say) ran our code: the sweep stops
+            raise interrupt from None
         return CaseResult(case.index, failed_row(case, f"{type(error).__name__}: {error}"))
     result.row["case_wall_time_s"] = time.perf_counter() - start
     return result

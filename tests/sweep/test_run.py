@@ -256,3 +256,51 @@ def test_a_local_worker_killed_mid_case_is_replaced_and_its_case_run_again(tmp_p
     assert [row["case"] for row in rows] == list(range(6))
     assert all(row["status"] == "completed" for row in rows), [row.get("error") for row in rows]
     assert len((tmp_path / "out" / "rows.jsonl").read_text().splitlines()) == 6
+
+
+def test_a_ctrl_c_that_a_library_wrapped_stops_the_sweep_not_the_case() -> None:
+    """Ctrl-C while pydantic runs one of our serializers comes out as pydantic's own error with
+    the KeyboardInterrupt as its cause: in-process, the case must not become a failed row (the
+    sweep's Ctrl-C test saw one) but stop the sweep, its finished results kept."""
+    from typing import Annotated
+
+    import pydantic
+
+    from ergsim.errors import interrupt_inside
+    from ergsim.jobs import Interrupted, run_jobs
+    from ergsim.sweep.cases import Case
+    from ergsim.sweep.runner import RunOptions, run_case
+
+    def interrupted(value):
+        raise KeyboardInterrupt
+
+    class Model(pydantic.BaseModel):
+        x: Annotated[int, pydantic.PlainSerializer(interrupted)]
+
+    def wrapped() -> Exception:
+        try:
+            Model(x=1).model_dump()
+        except Exception as error:
+            return error
+        raise AssertionError("pydantic did not raise")
+
+    error = wrapped()
+    assert not isinstance(error, KeyboardInterrupt) and isinstance(interrupt_inside(error), KeyboardInterrupt)
+    assert interrupt_inside(ValueError("a plain failure")) is None
+
+    def job(n: int) -> int:
+        if n == 2:
+            raise wrapped()
+        return n
+
+    with pytest.raises(Interrupted) as stopped:
+        run_jobs(job, [0, 1, 2, 3], on_error=lambda job, message: message)
+    assert stopped.value.results == {0: 0, 1: 1}
+
+    class Interrupting:  # a case whose building meets the wrapped Ctrl-C
+        def __deepcopy__(self, memo):
+            raise wrapped()
+
+    case = Case(0, "small_000", {}, {"scenario": Interrupting()}, "test")
+    with pytest.raises(KeyboardInterrupt):
+        run_case(case, RunOptions(logs="none"))
