@@ -34,6 +34,8 @@ from ergsim.log.scene import scene_update, transforms
 from ergsim.observers import Measure, SceneSampler
 from ergsim.simulation import run_episode
 
+#: Rounds of the micro-benchmark, each path in turn.
+ROUNDS = 3
 #: The shape of Exp. 6's messages.
 JOINTS = 7
 TERMS = ("torque", "joint_position", "joint_velocity", "ee_velocity", "terminal_energy", "head", "upper", "lower")
@@ -108,47 +110,20 @@ def _this_format(log: RunLog, repeats: int, vectors, terms, compute, obstacles, 
     }
 
 
-def encoding_costs(repeats: int = 20_000) -> Costs:
-    """Median wall time (µs) of writing one joint state, ERG state and clearance message, and one
-    /tf of 10 frames, in both formats."""
-
-    rng = np.random.default_rng(0)
-    q, dq, tau = rng.normal(size=JOINTS), rng.normal(size=JOINTS), rng.normal(size=JOINTS)
-    terms = {name: float(v) for name, v in zip(TERMS, rng.normal(size=len(TERMS)), strict=True)}
-    compute = {"nf": 0.1, "prediction": 0.3, "margins": 0.0, "dsm": 0.3, "safeguard": 0.0, "total": 0.5}
-    obstacles = {
-        name: {"clearance": float(c), "mesh_clearance": float(c) - 0.02, "perceived_clearance": float(c) + 0.01}
-        for name, c in zip(OBSTACLES, rng.uniform(0.1, 0.5, len(OBSTACLES)), strict=True)
-    }
-    limits = {"joint_position": 0.5, "joint_velocity": 1.2, "torque": 40.0}
-    frames = [f"panda_link{i}" for i in range(9)] + ["payload"]
-    rows = np.tile([0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0], (len(frames), 1))
-    costs = Costs()
-    erg_repeats = max(1, repeats // 4)  # the older format's ERG-rate messages
-    for compiled, medians in ((True, costs.protobuf), (False, costs.python)):
-        with tempfile.TemporaryDirectory(prefix="ergsim-bench-") as folder:
-            log = RunLog(
-                Path(folder) / "bench.mcap",
-                "bench",
-                "",
-                None,
-                {},
-                constraint_names=TERMS,
-                obstacle_names=OBSTACLES,
-                perceived_names=OBSTACLES,
-                compiled=compiled,
-            )
-            medians.update(_this_format(log, repeats, (q, dq, tau), terms, compute, obstacles, limits, frames, rows))
-            log.close("completed")
+def _older_format(repeats: int, vectors, terms, compute, obstacles, limits) -> dict[str, float]:
+    """Median µs per message of the older format's joint state, ERG state and clearance."""
+    q, dq, tau = vectors
+    erg_repeats = max(1, repeats // 4)
     old = _OldJson()
     floats = old._floats
-    costs.json["joint_state"] = _median_us(
+    medians: dict[str, float] = {}
+    medians["joint_state"] = _median_us(
         lambda i: old.write(
             i * 1e-3, {"q": floats(q), "dq": floats(dq), "tau_cmd": floats(tau), "tau_applied": floats(tau)}
         ),
         repeats,
     )
-    costs.json["erg_state"] = _median_us(
+    medians["erg_state"] = _median_us(
         lambda i: old.write(
             i * 1e-2,
             {
@@ -165,7 +140,7 @@ def encoding_costs(repeats: int = 20_000) -> Costs:
         ),
         erg_repeats,
     )
-    costs.json["clearance"] = _median_us(
+    medians["clearance"] = _median_us(
         lambda i: old.write(
             i * 1e-2,
             {
@@ -175,6 +150,51 @@ def encoding_costs(repeats: int = 20_000) -> Costs:
         ),
         erg_repeats,
     )
+    return medians
+
+
+def encoding_costs(repeats: int = 20_000) -> Costs:
+    """Median wall time (µs) of writing one joint state, ERG state and clearance message, and one
+    /tf of 10 frames: this format through the compiled path and the Python one, and the older
+    format; the three measured in turn :data:`ROUNDS` times, the median of the rounds."""
+
+    rng = np.random.default_rng(0)
+    q, dq, tau = rng.normal(size=JOINTS), rng.normal(size=JOINTS), rng.normal(size=JOINTS)
+    terms = {name: float(v) for name, v in zip(TERMS, rng.normal(size=len(TERMS)), strict=True)}
+    compute = {"nf": 0.1, "prediction": 0.3, "margins": 0.0, "dsm": 0.3, "safeguard": 0.0, "total": 0.5}
+    obstacles = {
+        name: {"clearance": float(c), "mesh_clearance": float(c) - 0.02, "perceived_clearance": float(c) + 0.01}
+        for name, c in zip(OBSTACLES, rng.uniform(0.1, 0.5, len(OBSTACLES)), strict=True)
+    }
+    limits = {"joint_position": 0.5, "joint_velocity": 1.2, "torque": 40.0}
+    frames = [f"panda_link{i}" for i in range(9)] + ["payload"]
+    rows = np.tile([0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0], (len(frames), 1))
+    costs = Costs()
+    # The three in turn, ROUNDS times each (a shared machine's load drifts): the median of the rounds.
+    rounds: dict[bool, list[dict[str, float]]] = {True: [], False: []}
+    rounds_old: list[dict[str, float]] = []
+    for _ in range(ROUNDS):
+        for compiled in (True, False):
+            with tempfile.TemporaryDirectory(prefix="ergsim-bench-") as folder:
+                log = RunLog(
+                    Path(folder) / "bench.mcap",
+                    "bench",
+                    "",
+                    None,
+                    {},
+                    constraint_names=TERMS,
+                    obstacle_names=OBSTACLES,
+                    perceived_names=OBSTACLES,
+                    compiled=compiled,
+                )
+                vectors = (q, dq, tau)
+                each = _this_format(log, repeats // ROUNDS, vectors, terms, compute, obstacles, limits, frames, rows)
+                rounds[compiled].append(each)
+                log.close("completed")
+        rounds_old.append(_older_format(repeats // ROUNDS, (q, dq, tau), terms, compute, obstacles, limits))
+    for compiled, medians in ((True, costs.protobuf), (False, costs.python)):
+        medians.update({name: float(np.median([r[name] for r in rounds[compiled]])) for name in rounds[compiled][0]})
+    costs.json.update({name: float(np.median([r[name] for r in rounds_old])) for name in rounds_old[0]})
     return costs
 
 
