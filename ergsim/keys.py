@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import itertools
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -171,13 +172,15 @@ def Names(minimum: int = 1, what: str = "names") -> Any:
     return Annotated[tuple[str, ...], pydantic.PlainValidator(check), PlainSerializer(list)]
 
 
-REQUIRED: Any = object()
+MISSING: Any = object()
+"""A required key not given: :func:`key`'s default for one, and what a before validator puts in the
+place of a demanded key (:func:`optional`); its error says the key is missing."""
 
 
-def key(description: str, default: Any = REQUIRED, *, hint: str = "", **kw: Any) -> Any:
+def key(description: str, default: Any = MISSING, *, hint: str = "", **kw: Any) -> Any:
     """A key: its ``description`` (unit first: "m, static margin δ"), ``default`` (absent: required,
     its "missing" message ending with ``hint``; None: optional) and more of pydantic's ``Field``."""
-    if default is REQUIRED:
+    if default is MISSING:
         return Field(description=description, json_schema_extra={"hint": hint} if hint else None, **kw)
     return Field(default, description=description, validate_default=default is not None, **kw)
 
@@ -218,11 +221,8 @@ class Spec:
     def plain(self, data: dict[str, Any]) -> dict[str, Any]:
         """This section in the resolved document: absent keys that do not accept null left out."""
         fields = type(self).__pydantic_fields__
-
-        def null(info: Any) -> bool:
-            return type(None) in get_args(info.annotation) and not _extra(info).get("demanded")
-
-        return {n: v for n, v in data.items() if v is not None or null(fields[n])}
+        nulls = {n for n, f in fields.items() if type(None) in get_args(f.annotation) and not _extra(f).get("demanded")}
+        return {n: v for n, v in data.items() if v is not None or n in nulls}
 
     @pydantic.model_serializer(mode="wrap")
     def _plain(self, handler: Callable[[Any], dict[str, Any]]) -> dict[str, Any] | None:
@@ -232,13 +232,6 @@ class Spec:
 def dump(value: Spec) -> dict[str, Any]:
     """A section as plain data: mappings, lists, strings, numbers, booleans, None."""
     return TypeAdapter(type(value)).dump_python(value, mode="json")
-
-
-class Missing:
-    """Stands in for a demanded key that is not given (:func:`optional`): its error says it is missing."""
-
-
-MISSING = Missing()
 
 
 class NotTaken:
@@ -267,17 +260,10 @@ def validate(annotation: Any, data: Any) -> tuple[Any, list[tuple[KeyPath, str, 
         return None, problems(annotation, error)
 
 
-_ADAPTERS: dict[Any, TypeAdapter] = {}
-
-
+@functools.cache
 def _adapter(annotation: Any) -> TypeAdapter:
-    """pydantic's validator of ``annotation``, built once (if it is hashable)."""
-    try:
-        return _ADAPTERS[annotation]
-    except KeyError:
-        return _ADAPTERS.setdefault(annotation, TypeAdapter(annotation))
-    except TypeError:
-        return TypeAdapter(annotation)
+    """pydantic's validator of ``annotation``, built once."""
+    return TypeAdapter(annotation)
 
 
 def problems(root: Any, error: ValidationError) -> list[tuple[KeyPath, str, int]]:
@@ -300,7 +286,7 @@ def message(root: Any, error: Any) -> str:
     meta = _metadata(info) if info is not None else _metadata(root)
     why = next((m.text for m in meta if isinstance(m, Why)), "")
     length = next((m.lengths for m in meta if isinstance(m, Length)), ())
-    if isinstance(value, Missing) or kind == "missing":
+    if value is MISSING or kind == "missing":
         return f"required key is missing{extra.get('hint', '')}"
     if isinstance(value, NotTaken):
         return f"unknown key {excerpt(loc[-1])}{suggest(str(loc[-1]), value.names)}"
@@ -314,7 +300,7 @@ def message(root: Any, error: Any) -> str:
         expected = " or ".join(map(str, length))
         return f"expected a list of {expected} numbers, got {show(value)}" if length else _list(value)
     text = _TEXTS.get(kind)
-    got = excerpt(value) if isinstance(value, int) and not isinstance(value, bool) else show(value)
+    got = show(value)
     if kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
         text = f"number too large, got {excerpt(value)}"
     elif text is not None:
