@@ -43,15 +43,11 @@ class Problem:
 
     def __str__(self) -> str:
         """``"scenarios/x.yaml:12: obstacles.walls[0].zeta: must exceed ..."`` (callers prefix the severity)."""
-        parts = []
-        if self.file is not None:
-            parts.append(self.file if self.line is None else f"{self.file}:{self.line}")
-        elif self.line is not None:
-            parts.append(f"line {self.line}")
-        if self.key:
-            parts.append(self.key)
-        parts.append(self.message)
-        return ": ".join(parts)
+        if self.file is None:
+            place = None if self.line is None else f"line {self.line}"
+        else:
+            place = self.file if self.line is None else f"{self.file}:{self.line}"
+        return ": ".join(part for part in (place, self.key or None, self.message) if part is not None)
 
 
 class ScenarioError(ErgsimError):
@@ -82,10 +78,6 @@ class Report:
 
     def warning(self, path: KeyPath, message: str) -> None:
         self.error(path, message, "warning")
-
-    def add(self, problem: Problem) -> None:
-        """Record a problem whose place is already known."""
-        self.problems.append(problem)
 
     @property
     def errors(self) -> list[Problem]:
@@ -126,8 +118,7 @@ def report_lines(problems: Sequence[Problem], warnings: Sequence[Problem] = (), 
     shown = [line if len(line) <= MAX_LINE else line[:MAX_LINE] + "…" for line in lines[:limit]]
     errors_left = max(0, len(problems) - limit)
     warnings_left = len(lines) - limit - errors_left if len(lines) > limit else 0
-    if errors_left or warnings_left:
-        parts = [f"{errors_left} more error{'s' if errors_left != 1 else ''}"] if errors_left else []
-        parts += [plural(warnings_left, "warning")] if warnings_left else []
+    parts = [plural(n, noun) for n, noun in ((errors_left, "more error"), (warnings_left, "warning")) if n]
+    if parts:
         shown.append(f"{'error' if errors_left else 'warning'}: ... and {' and '.join(parts)} not shown")
     return shown

@@ -218,7 +218,7 @@ def _apply_override(
     key = format_key(path)
 
     def fail(message: str) -> None:
-        report.add(Problem(location[0], location[1], key, message))
+        report.problems.append(Problem(*location, key, message))
 
     if path[0] == "include":
         fail("includes are read before the overrides: change the file instead")
@@ -239,20 +239,15 @@ def _apply_override(
             fail(f"{format_key(done)} is {show(container)}, not a mapping or a list")
             return
         done.append(part)
-        if depth == len(path) - 1:
-            _replace(locations, tuple(done), value, location)
+        if depth == len(path) - 1:  # it and everything in its value now set at ``location``
+            _forget(locations, tuple(done))
+            locations.update((here, location) for here, _ in walk(value, tuple(done)))
             container[part] = value
         else:
             if isinstance(container, dict) and container.get(part) is None:
                 container[part] = {}
                 locations[tuple(done)] = location
             container = container[part]
-
-
-def _replace(locations: Locations, path: KeyPath, value: object, location: Location = (OVERRIDE_FILE, None)) -> None:
-    """Mark ``path`` and everything in ``value`` as set at ``location`` (and nothing else under it)."""
-    _forget(locations, path)
-    locations.update((here, location) for here, _ in walk(value, path))
 
 
 def _forget(locations: Locations, path: KeyPath) -> None:
