@@ -265,97 +265,86 @@ def read_sweep(path: str | Path) -> SweepSpec:
     sweep, problems = validate(SweepFile, {k: v for k, v in data.items() if v is not None})
     for where, message, _ in problems:
         report.error(where, message)
-    spec = None if sweep is None else _Reader(report, source).read(sweep)
+    if sweep is None:
+        report.raise_if_errors()
+    name = source.stem if sweep.name is None else sweep.name
+    reason = folder_name_error(name)
+    if reason is not None and sweep.name is not None:
+        report.error(("name",), reason)
+    elif reason is not None:
+        report.error((), f"the sweep's name, the file's stem {excerpt(name)}, {reason}: give a name")
+    base = _base(report, source, sweep.base)
+    fixed = _axes(report, ("set",), {k: (v,) for k, v in sweep.set.items()})
+    grid = _axes(report, ("grid",), sweep.grid)
+    zipped = tuple(_axes(report, ("zip", i), group) for i, group in enumerate(sweep.zip))
+    for i, group in enumerate(zipped):
+        if len({len(axis.values) for axis in group}) > 1:
+            listed = ", ".join(f"{axis.key}: {len(axis.values)}" for axis in group)
+            message = "the axes of a zip group vary together and need the same length"
+            report.error(("zip", i), f"{message}, got {listed}")
+    random = ()
+    if sweep.random is not None:
+        rng = np.random.default_rng(sweep.random.seed)
+        draws = {key: tuple(draw(rng, sweep.random.samples)) for key, draw in sweep.random.keys.items()}
+        random = _axes(report, ("random", "keys"), draws)
+    repeat = None if sweep.repeat is None else (sweep.repeat.count, sweep.repeat.seed, report.where(("repeat",)))
+    seen: dict[str, str] = {}
+    for where, axes in (("set", fixed), ("grid", grid), ("random", random), *(("zip", g) for g in zipped)):
+        for axis in axes:
+            if axis.key in seen:
+                message = f"set twice in the sweep (also in {seen[axis.key]})"
+                report.problems.append(Problem(*axis.location, axis.key, message))
+            seen[axis.key] = where
+            if repeat is not None and axis.path == ("seed",):
+                report.error(("repeat",), f"repeat sets the scenario's seed, which {where} also sets")
     report.raise_if_errors()
-    assert spec is not None
+    assert base is not None  # else an error was reported
+    spec = SweepSpec(
+        name=name,
+        description=sweep.description,
+        source=source,
+        base=base,
+        fixed=fixed,
+        groups=(
+            *(("", (axis,)) for axis in grid),
+            *(("zip", g) for g in zipped),
+            *((("random", random),) if random else ()),
+        ),
+        repeat=repeat,
+        metrics=sweep.metrics,
+        metric_locations=tuple(report.where(("metrics", i)) for i in range(len(sweep.metrics))),
+        logs=sweep.logs,
+        timeout_s=sweep.timeout,
+    )
+    if spec.size == 0:
+        report.error((), "the sweep has 0 cases")
+    elif spec.size > MAX_CASES:
+        message = f"the sweep has {excerpt(spec.size)} cases, more than {MAX_CASES}: split it into smaller sweeps"
+        report.error((), message)
+    report.raise_if_errors()
     return spec
 
 
-class _Reader:
-    """From a valid :class:`SweepFile` to a :class:`SweepSpec`: its key paths, base file, axes drawn."""
+def _base(report: Report, source: Path, value: str) -> Path | None:
+    """The base scenario file (relative to the sweep file), or None (and its problem reported)."""
+    path = Path(value)
+    path = path if path.is_absolute() else source.parent / path
+    try:
+        files.check_file(path, "scenario")
+    except files.FileRefused as error:
+        missing = not os.path.lexists(path) if "\0" not in value else False
+        reason = f"no such scenario file: {shorten(str(path), 200)}" if missing else f"cannot read {error}"
+        report.error(("base",), reason)
+        return None
+    return path
 
-    def __init__(self, report: Report, source: Path) -> None:
-        self.report = report
-        self.source = source
 
-    def read(self, sweep: SweepFile) -> SweepSpec | None:
-        name = self.source.stem if sweep.name is None else sweep.name
-        reason = folder_name_error(name)
-        if reason is not None and sweep.name is not None:
-            self.report.error(("name",), reason)
-        elif reason is not None:
-            self.report.error((), f"the sweep's name, the file's stem {excerpt(name)}, {reason}: give a name")
-        base = self.base(sweep.base)
-        fixed = self.axes(("set",), {k: (v,) for k, v in sweep.set.items()})
-        grid = self.axes(("grid",), sweep.grid)
-        zipped = tuple(self.axes(("zip", i), group) for i, group in enumerate(sweep.zip))
-        for i, group in enumerate(zipped):
-            if len({len(axis.values) for axis in group}) > 1:
-                listed = ", ".join(f"{axis.key}: {len(axis.values)}" for axis in group)
-                message = "the axes of a zip group vary together and need the same length"
-                self.report.error(("zip", i), f"{message}, got {listed}")
-        random = ()
-        if sweep.random is not None:
-            rng = np.random.default_rng(sweep.random.seed)
-            draws = {key: tuple(draw(rng, sweep.random.samples)) for key, draw in sweep.random.keys.items()}
-            random = self.axes(("random", "keys"), draws)
-        repeat = (
-            None if sweep.repeat is None else (sweep.repeat.count, sweep.repeat.seed, self.report.where(("repeat",)))
-        )
-        seen: dict[str, str] = {}
-        for where, axes in (("set", fixed), ("grid", grid), ("random", random), *(("zip", g) for g in zipped)):
-            for axis in axes:
-                if axis.key in seen:
-                    message = f"set twice in the sweep (also in {seen[axis.key]})"
-                    self.report.add(Problem(axis.location[0], axis.location[1], axis.key, message))
-                seen[axis.key] = where
-                if repeat is not None and axis.path == ("seed",):
-                    self.report.error(("repeat",), f"repeat sets the scenario's seed, which {where} also sets")
-        if self.report.errors or base is None:
-            return None
-        spec = SweepSpec(
-            name=name,
-            description=sweep.description,
-            source=self.source,
-            base=base,
-            fixed=fixed,
-            groups=(
-                *(("", (axis,)) for axis in grid),
-                *(("zip", g) for g in zipped),
-                *((("random", random),) if random else ()),
-            ),
-            repeat=repeat,
-            metrics=sweep.metrics,
-            metric_locations=tuple(self.report.where(("metrics", i)) for i in range(len(sweep.metrics))),
-            logs=sweep.logs,
-            timeout_s=sweep.timeout,
-        )
-        if spec.size == 0:
-            self.report.error((), "the sweep has 0 cases")
-        elif spec.size > MAX_CASES:
-            message = f"the sweep has {excerpt(spec.size)} cases, more than {MAX_CASES}: split it into smaller sweeps"
-            self.report.error((), message)
-        return spec
-
-    def base(self, value: str) -> Path | None:
-        path = Path(value)
-        path = path if path.is_absolute() else self.source.parent / path
+def _axes(report: Report, where: KeyPath, values: dict[str, tuple[Any, ...]]) -> tuple[Axis, ...]:
+    """The axes of a mapping of key paths to values, each key path parsed (as --set parses it)."""
+    axes = []
+    for key_text, items in values.items():
         try:
-            files.check_file(path, "scenario")
-        except files.FileRefused as error:
-            missing = not os.path.lexists(path) if "\0" not in value else False
-            reason = f"no such scenario file: {shorten(str(path), 200)}" if missing else f"cannot read {error}"
-            self.report.error(("base",), reason)
-            return None
-        return path
-
-    def axes(self, where: KeyPath, values: dict[str, tuple[Any, ...]]) -> tuple[Axis, ...]:
-        """The axes of a mapping of key paths to values, each key path parsed (as --set parses it)."""
-
-        axes = []
-        for key_text, items in values.items():
-            try:
-                axes.append(Axis(key_text, parse_key_path(key_text), items, self.report.where((*where, key_text))))
-            except ScenarioError as error:
-                self.report.error((*where, key_text), error.problems[0].message)
-        return tuple(axes)
+            axes.append(Axis(key_text, parse_key_path(key_text), items, report.where((*where, key_text))))
+        except ScenarioError as error:
+            report.error((*where, key_text), error.problems[0].message)
+    return tuple(axes)
