@@ -125,6 +125,7 @@ class Reader:
         self, report: Report, obstacle_names: tuple[str, ...], perceived: tuple[str, ...], kinds, names_failed: bool
     ) -> None:
         self.report = report
+        self.error = report.error
         self.metrics = metric_paths(obstacle_names, perceived, tuple(kinds))
         self.window_metrics = window_metric_paths(obstacle_names)
         self.kinds = tuple(kinds)
@@ -132,13 +133,10 @@ class Reader:
 
     def read(self, path: KeyPath, expect: object) -> Expectations | None:
         if not isinstance(expect, dict):
-            self.report.error(path, f"expected a mapping, got {show(expect)}")
+            self.error(path, f"expected a mapping, got {show(expect)}")
             return None
         checks = self.checks(path, expect, self.metrics, ("windows",))
         return Expectations(tuple(checks), expect)
-
-    def error(self, path: KeyPath, message: str) -> None:
-        self.report.error(path, message)
 
     def value(self, annotation: Any, path: KeyPath, value: object, what: str = "") -> Any:
         valid, found = validate(annotation, value)

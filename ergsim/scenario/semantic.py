@@ -107,14 +107,12 @@ class _Pass:
 
     def __init__(self, report: Report, document: dict[str, Any], sections: dict[str, Any]) -> None:
         self.report = report
+        self.error = report.error
         self.document = document
         self.s = sections
         self.names: list[str] = []
         self.perceived: list[str] = []
         self.limits = self._limits()
-
-    def error(self, path: KeyPath, message: str) -> None:
-        self.report.error(path, message)
 
     def failed(self, *tops: str) -> bool:
         return any(problem.key.split(".")[0].split("[")[0] in tops for problem in self.report.errors)
