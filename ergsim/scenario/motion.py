@@ -108,14 +108,6 @@ class TraceSpec(Spec):
         """The trace file (absolute), None for keyframes."""
         return None if self.kind == "keyframes" else Path(getattr(self, self.kind))
 
-    @functools.cached_property
-    def rotation(self) -> np.ndarray:
-        return frozen_array(rotation_from_rpy_deg(self.frame.rpy_deg))
-
-    @property
-    def translation(self) -> np.ndarray:
-        return self.frame.translation
-
     def load(self):
         """The trace in the robot base frame (a :class:`ergsim.human.MarkerTrace`), cached."""
         path = None if self.path is None else str(self.path)
@@ -133,7 +125,8 @@ class TraceSpec(Spec):
                 for k in self.keyframes
             )
         trace = _cached_trace(self.kind, path, mtime, self.units, markers, keyframes)
-        return trace.transformed(self.rotation, self.translation).started_at(self.start).played_at(self.speed)
+        frame = rotation_from_rpy_deg(self.frame.rpy_deg), self.frame.translation
+        return trace.transformed(*frame).started_at(self.start).played_at(self.speed)
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if len(self.given) != 1:

@@ -340,17 +340,12 @@ class ErgSpec(Spec):
             data[name] = term
         return data
 
-    @property
-    def terms(self) -> dict[str, TermSpec]:
-        """The five terms by name, in declaration order."""
-        return {name: getattr(self, name) for name in TERM_NAMES}
-
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         for name in ("torque", "joint_velocity", "ee_velocity"):
             margin = getattr(self, name).margin
             if margin is not None and not margin < 1.0:
                 yield (name, "margin"), f"is a fraction of the limit, below 1, got {fmt(margin)}"
-        if self.enabled and not any(term.enabled for term in self.terms.values()):
+        if self.enabled and not any(getattr(self, name).enabled for name in TERM_NAMES):
             yield (), f"at least one term ({', '.join(TERM_NAMES)}) must be enabled when the ERG is"
 
 
