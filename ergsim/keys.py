@@ -288,11 +288,8 @@ def message(root: Any, error: Any) -> str:
     length = next((m.lengths for m in meta if isinstance(m, Length)), ())
     if value is MISSING or kind == "missing":
         return f"required key is missing{extra.get('hint', '')}"
-    if isinstance(value, NotTaken):
-        return f"unknown key {excerpt(loc[-1])}{suggest(str(loc[-1]), value.names)}"
-    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
-        owner, _, _ = field_at(root, loc[:-1], section=True)
-        names = list(getattr(owner, "__pydantic_fields__", {}))
+    if isinstance(value, NotTaken) or kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        names = value.names if isinstance(value, NotTaken) else list(getattr(owner, "__pydantic_fields__", {}))
         return f"unknown key {excerpt(loc[-1])}{suggest(str(loc[-1]), names)}"
     if kind in ("dataclass_type", "dataclass_exact_type", "dict_type", "model_type"):
         return f"expected a mapping, got {show(value)}"
@@ -344,8 +341,9 @@ def _metadata(where: Any) -> list[Any]:
     return found
 
 
-def field_at(root: Any, loc: KeyPath, section: bool = False) -> tuple[Any, Any, int | None]:
-    """(section, field, list index after it) at ``loc`` below ``root``; ``section``: the one ``loc`` is."""
+def field_at(root: Any, loc: KeyPath) -> tuple[Any, Any, int | None]:
+    """(section, field, list index after it) at ``loc`` below ``root``; the field None if ``loc`` is
+    not one (an unknown key: the section is the one it is unknown in)."""
     cls, info, index = section_of(root), None, None
     for part in loc:
         if isinstance(part, int):
@@ -353,10 +351,10 @@ def field_at(root: Any, loc: KeyPath, section: bool = False) -> tuple[Any, Any, 
             continue
         fields = getattr(cls, "__pydantic_fields__", None) or {}
         if part not in fields:
-            return (cls, None, None) if not section else (None, None, None)
+            return cls, None, None
         info, index = fields[part], None
         cls = section_of(info.annotation) or cls
-    return (cls, None, None) if section else (cls, info, index)
+    return cls, info, index
 
 
 def section_of(annotation: Any) -> Any:
