@@ -46,7 +46,7 @@ def _rows(cls: type, path: tuple[str, ...], rows: list[str]) -> None:
         if takes is not None and name not in ("enabled", *takes):
             continue  # a key this term does not take
         here = (*path, info.alias or name)
-        inner, many = section_of(info.annotation), _is_list(info.annotation)
+        inner, many = section_of(info.annotation), get_origin(info.annotation) is tuple  # Items(section)
         key = ".".join(here).replace(".[i]", "[i]")
         unit = key_unit(Document, tuple(p for p in here if p != "[i]")) if info.alias is None else ""
         description = (info.description or "").removeprefix(unit).lstrip(", ")
@@ -55,16 +55,6 @@ def _rows(cls: type, path: tuple[str, ...], rows: list[str]) -> None:
         )
         if inner is not None:
             _rows(inner, (*here, "[i]") if many else here, rows)
-
-
-def _is_list(annotation: Any) -> bool:
-    stack = [annotation]
-    while stack:
-        item = stack.pop()
-        if get_origin(item) in (tuple, list) and section_of(item) is not None:
-            return True
-        stack.extend(a for a in get_args(item) if a is not Ellipsis)
-    return False
 
 
 def _value(info: FieldInfo, inner: type | None, many: bool) -> str:

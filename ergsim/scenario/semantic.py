@@ -13,7 +13,7 @@ import operator
 import os
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
 
@@ -49,13 +49,11 @@ def build_scenario(
     sections = _sections(document, report)
     sections["expect"] = _Pass(report, document, sections).run()
     report.raise_if_errors()
-    valid = Document(**sections)
-    fields = {name: getattr(valid, name) for name in Document.__pydantic_fields__}
     return Scenario(
-        **fields,
+        **sections,
         source=source,
         source_text=source_text,
-        resolved=dump(valid),
+        resolved=dump(Document(**sections)),
         warnings=tuple(in_file_order(report.warnings)),
     )
 
@@ -63,8 +61,7 @@ def build_scenario(
 @functools.cache
 def key_type(cls: type, name: str) -> Any:
     """The type of the key ``name`` of section ``cls``, with its metadata (what a value must be)."""
-    info = cls.__pydantic_fields__[name]
-    return Annotated[(info.annotation, *info.metadata)] if info.metadata else info.annotation
+    return cls.__pydantic_fields__[name].rebuild_annotation()
 
 
 def _sections(document: dict[str, Any], report: Report) -> dict[str, Any]:
