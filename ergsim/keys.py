@@ -152,6 +152,10 @@ def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float 
     ]
 
 
+Vec3 = Vector(3)
+"""Three numbers: a point or a direction (m), or roll, pitch and yaw."""
+
+
 def Items(item: type) -> Any:
     """A list of mappings, each a section ``item``; a tuple of them."""
     return Annotated[tuple[item, ...], BeforeValidator(lambda v: v if isinstance(v, list | tuple) else fail(_list(v)))]

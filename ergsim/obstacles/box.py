@@ -23,9 +23,9 @@ import numpy as np
 
 from ergsim import checks
 from ergsim.erg.constraints import ObstacleConstraint
-from ergsim.keys import Vector, key, spec
+from ergsim.keys import Vec3, Vector, key, spec
 from ergsim.log import primitives
-from ergsim.obstacles.kind import MeshShape, Obstacle, ObstacleKind, Placement, Primitives, Vec3
+from ergsim.obstacles.kind import MeshShape, Obstacle, ObstacleKind, Placement, Primitives
 from ergsim.pose import check_rotation
 from ergsim.robot.model import Configuration
 from ergsim.rotations import quaternion_from_matrix, rotation_from_rpy_deg

@@ -8,9 +8,9 @@ from ergsim import checks
 from ergsim.erg.constraints import SegmentObstacleConstraint
 from ergsim.erg.geometry import segment_segment
 from ergsim.human import PartGeometry
-from ergsim.keys import Positive, key, spec
+from ergsim.keys import Positive, Vec3, key, spec
 from ergsim.log import primitives
-from ergsim.obstacles.kind import FAR_AWAY, MeshShape, Obstacle, ObstacleKind, Placement, Primitives, Vec3
+from ergsim.obstacles.kind import FAR_AWAY, MeshShape, Obstacle, ObstacleKind, Placement, Primitives
 from ergsim.obstacles.sphere import COLOR, INFLUENCE_ALPHA
 from ergsim.rotations import quaternion_z_to
 

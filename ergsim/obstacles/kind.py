@@ -22,17 +22,13 @@ from typing import Any
 import numpy as np
 
 from ergsim.erg.constraints import ObstacleConstraint
-from ergsim.keys import Flag, NonNegative, Positive, Spec, Text, Vector, key, spec
+from ergsim.keys import Flag, NonNegative, Positive, Spec, Text, key, spec
 from ergsim.log.primitives import Primitives
 from ergsim.sim.shapes import MeshShape
 
 #: Where a person's body part whose markers have never been seen is kept, m (out of every
 #: influence margin).
 FAR_AWAY = np.array([1.0e3, 1.0e3, 1.0e3])
-
-
-#: A point or direction in the robot's base frame, m.
-Vec3 = Vector(3)
 
 ObstacleName = Text(pattern=r"[A-Za-z0-9_-]+", why=" (it is used in expect paths such as min_clearance.<name>)")
 

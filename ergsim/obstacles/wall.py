@@ -11,9 +11,9 @@ import pydantic
 
 from ergsim import checks
 from ergsim.erg.constraints import ObstacleConstraint
-from ergsim.keys import KeyPath, Real, frozen_array, key, spec
+from ergsim.keys import KeyPath, Real, Vec3, frozen_array, key, spec
 from ergsim.log import primitives
-from ergsim.obstacles.kind import MeshShape, Obstacle, ObstacleKind, Placement, Primitives, Vec3
+from ergsim.obstacles.kind import MeshShape, Obstacle, ObstacleKind, Placement, Primitives
 from ergsim.robot.model import Configuration
 from ergsim.rotations import quaternion_z_to
 

@@ -30,7 +30,7 @@ from ergsim.keys import (
     Real,
     Spec,
     Text,
-    Vector,
+    Vec3,
     fail,
     frozen_array,
     increasing,
@@ -39,8 +39,6 @@ from ergsim.keys import (
     walk,
 )
 from ergsim.rotations import rotation_from_rpy_deg
-
-Vec3 = Vector(3)
 
 
 def _labels(value: object) -> dict[str, str]:
@@ -215,8 +213,8 @@ class HumanPartSpec:
         return getattr(self.block, key, None) if key == "wrist_shift" else getattr(self.block, key)
 
 
-PARTS = ("head", "upper_arm", "lower_arm")
 PART_SPECS = {"head": HeadSpec, "upper_arm": UpperArmSpec, "lower_arm": LowerArmSpec}
+PARTS = tuple(PART_SPECS)
 HumanName = Text(pattern=r"[A-Za-z0-9-]+", why=" (it prefixes the obstacle names <human>_<part>)")
 
 

@@ -13,11 +13,8 @@ from typing import Any
 import numpy as np
 import pydantic
 
-from ergsim.keys import Flag, Integer, NonNegative, Number, Positive, Spec, Text, Vector, key, spec
+from ergsim.keys import Flag, Integer, NonNegative, Number, Positive, Spec, Text, Vec3, Vector, key, spec
 
-Vec3 = Vector(3)
-
-FRICTION_MODELS = ("none", "gaz2019")
 DQ_SOURCES = ("true_state", "finite_difference")
 
 #: The identified-model preset, each number's source in the README's "The robot is not the model".
@@ -46,7 +43,7 @@ class FrictionSpec(Spec):
     """Joint friction, a torque opposing motion (:class:`ergsim.sim.friction.JointFriction`):
     Gaz et al.'s model (its φ per joint, replaced where given, φ1 times ``scale``) and viscous damping."""
 
-    model: Text(choices=FRICTION_MODELS) = key("none or gaz2019 (Gaz et al., RA-L 2019)", "none")
+    model: Text(choices=("none", "gaz2019")) = key("none or gaz2019 (Gaz et al., RA-L 2019)", "none")
     scale: NonNegative = key("the factor on φ1 (the friction's height)", 1.0)
     phi1: Vector(7, ge=0) = key("Nm, per joint, instead of Gaz et al.'s φ1", None)
     phi2: Vector(7, gt=0) = key("s/rad, per joint, instead of Gaz et al.'s φ2", None)

@@ -30,6 +30,7 @@ from ergsim.keys import (
     Positive,
     Spec,
     Text,
+    Vec3,
     Vector,
     fail,
     fmt,
@@ -43,7 +44,6 @@ from ergsim.keys import (
     validate,
 )
 from ergsim.obstacles import KINDS
-from ergsim.obstacles.kind import Vec3
 from ergsim.robot.capsules import panda_link_radii
 from ergsim.scenario.errors import Problem, Report
 from ergsim.scenario.expect import Expect, Expectation, window_events
