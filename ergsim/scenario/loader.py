@@ -144,12 +144,9 @@ def _drop_steps_after_the_end(document: dict, locations: Locations, report: Repo
     )
     kept = [i for i in range(len(steps)) if i not in late]
     prefix = ("reference", "joint_steps")
-    moved = {}
-    for path in [p for p in locations if p[:2] == prefix and len(p) > 2]:
-        location = locations.pop(path)
-        if path[2] in kept:  # the kept steps keep their file:line under their new index
-            moved[(*prefix, kept.index(path[2]), *path[3:])] = location
-    locations.update(moved)
+    steps_at = {path: locations.pop(path) for path in [p for p in locations if p[:2] == prefix and len(p) > 2]}
+    # the kept steps keep their file:line under their new index
+    locations.update({(*prefix, kept.index(p[2]), *p[3:]): at for p, at in steps_at.items() if p[2] in kept})
     reference["joint_steps"] = [steps[i] for i in kept]
 
 

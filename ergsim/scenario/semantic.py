@@ -214,10 +214,8 @@ class _Pass:
                     message = f"must be before the end of the run (duration {fmt(duration)} s), got {fmt(step.t)}"
                     self.error(("reference", "joint_steps", i, "t"), message)
         for i, human in enumerate(self.s.get("humans") or ()):
-            markers = {(part.part, key): getattr(part.block, key) for part in human.parts for key in part.block.MARKERS}
-            self.trace(
-                ("humans", i, "trace"), human.trace, duration, {("humans", i, *k): m for k, m in markers.items()}
-            )
+            markers = {("humans", i, p.part, k): getattr(p.block, k) for p in human.parts for k in p.block.MARKERS}
+            self.trace(("humans", i, "trace"), human.trace, duration, markers)
         plate = reference.pose.plate if reference is not None and reference.pose is not None else None
         if plate is not None:
             where = ("reference", "pose", "plate")
