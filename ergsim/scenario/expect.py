@@ -17,6 +17,7 @@ from pydantic import PlainSerializer, PlainValidator
 
 from ergsim.errors import excerpt
 from ergsim.keys import KeyPath, Real, Spec, fail, fmt, key, show, spec, suggest, validate
+from ergsim.obstacles import KINDS
 from ergsim.scenario.errors import OVERRIDE_FILE, Report
 from ergsim.sim.status import EVERY_REFLEX_KIND, STATUSES
 from ergsim.summary import is_lower_bound, metric_paths, window_metric_paths
@@ -121,14 +122,11 @@ class Reader:
     reporting each problem at its key path. ``names_failed``: an obstacle or a person was rejected,
     so a check of an unknown one may be unknown only because of that (and is not reported)."""
 
-    def __init__(
-        self, report: Report, obstacle_names: tuple[str, ...], perceived: tuple[str, ...], kinds, names_failed: bool
-    ) -> None:
+    def __init__(self, report: Report, obstacle_names: tuple[str, ...], perceived: tuple[str, ...], names_failed: bool):
         self.report = report
         self.error = report.error
-        self.metrics = metric_paths(obstacle_names, perceived, tuple(kinds))
+        self.metrics = metric_paths(obstacle_names, perceived, tuple(KINDS))
         self.window_metrics = window_metric_paths(obstacle_names)
-        self.kinds = tuple(kinds)
         self.names_failed = names_failed
 
     def read(self, path: KeyPath, expect: object) -> Expectations | None:
@@ -204,7 +202,7 @@ class Reader:
                         hint = suggest(str(name), [m.removeprefix(f"{head}.") for m in under])
                     else:
                         hint = suggest(check, under if head in prefixes else tops)
-                    if not (self.names_failed and _names_an_obstacle(check, self.kinds)):
+                    if not (self.names_failed and _names_an_obstacle(check)):
                         self.error(at, f"unknown {noun} {excerpt(check)}{hint}")
 
         walk("", checks, here)
@@ -267,19 +265,19 @@ _PLACEHOLDER = "\0"
 
 
 @functools.cache
-def _named_metrics(kinds: tuple[str, ...]) -> tuple[tuple[str, ...], ...]:
+def _named_metrics() -> tuple[tuple[str, ...], ...]:
     """The metric paths (split at the dots) that exist only for a scenario with obstacles or
     people, a name's place in them marked with a placeholder."""
     named, person = f"{_PLACEHOLDER}obstacle", f"{_PLACEHOLDER}person"
-    without = set(metric_paths((), (), kinds)) | set(window_metric_paths(()))
-    with_names = (*metric_paths((named, person), (person,), kinds), *window_metric_paths((named,)))
+    without = set(metric_paths((), (), tuple(KINDS))) | set(window_metric_paths(()))
+    with_names = (*metric_paths((named, person), (person,), tuple(KINDS)), *window_metric_paths((named,)))
     return tuple(tuple(path.split(".")) for path in with_names if path not in without)
 
 
-def _names_an_obstacle(check: str, kinds: tuple[str, ...]) -> bool:
+def _names_an_obstacle(check: str) -> bool:
     """Whether ``check`` has the shape of a check of an obstacle or a person (``min_clearance.wall``)."""
     parts = check.split(".")
     return any(
         len(parts) <= len(path) and all(a == b or b.startswith(_PLACEHOLDER) for a, b in zip(parts, path, strict=False))
-        for path in _named_metrics(kinds)
+        for path in _named_metrics()
     )

@@ -121,8 +121,7 @@ class _Pass:
         self.times_and_traces()
         self.governor()
         self.collisions()
-        names_failed = self.failed("obstacles", "humans")
-        reader = Reader(self.report, tuple(self.names), tuple(self.perceived), tuple(KINDS), names_failed)
+        reader = Reader(self.report, tuple(self.names), tuple(self.perceived), self.failed("obstacles", "humans"))
         return reader.read(("expect",), self.document.get("expect", {}))
 
     def _limits(self) -> LimitsSpec | None:
