@@ -142,7 +142,7 @@ def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float 
     lengths = (length,) if isinstance(length, int) else tuple(length)
     wrong = f"expected {' or '.join(map(str, lengths))} values, got {{}}"
     return Annotated[
-        list[Annotated[float, Strict(), Field(gt=gt, ge=ge, allow_inf_nan=False)]],
+        list[Number(gt=gt, ge=ge)],
         BeforeValidator(lambda value: value.tolist() if isinstance(value, np.ndarray) else value),
         AfterValidator(
             lambda values: frozen_array(values) if len(values) in lengths else fail(wrong.format(len(values)))
@@ -324,7 +324,6 @@ _TEXTS = {
     "less_than": "must be < {lt}{why}, got {got}",
     "less_than_equal": "must be <= {le}{why}, got {got}",
     "int_type": "expected an integer, got {got}",
-    "int_from_float": "expected an integer, got {got}",
     "bool_type": "expected true or false, got {got}",
     "string_type": "expected a string, got {got}",
     "literal_error": "must be {choices}, got {got}",
