@@ -428,11 +428,8 @@ class _Walker:
             if isinstance(node, yaml.MappingNode):
                 return self.mapping(node, path)
             if isinstance(node, yaml.SequenceNode):
-                items = []
-                for i, item in enumerate(node.value):
-                    self.locations[(*path, i)] = (self.file, _line(item))
-                    items.append(self.build(item, (*path, i)))
-                return items
+                self.locations.update({(*path, i): (self.file, _line(item)) for i, item in enumerate(node.value)})
+                return [self.build(item, (*path, i)) for i, item in enumerate(node.value)]
             return self.scalar(node, path)
         finally:
             self.active.discard(id(node))
