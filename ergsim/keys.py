@@ -345,8 +345,7 @@ def _metadata(where: Any) -> list[Any]:
 
 
 def field_at(root: Any, loc: KeyPath) -> tuple[Any, Any, int | None]:
-    """(section, field, list index after it) at ``loc`` below ``root``; the field None if ``loc`` is
-    not one (an unknown key: the section is the one it is unknown in)."""
+    """(section, field, list index after it) at ``loc`` below ``root``; no field for an unknown key."""
     cls, info, index = section_of(root), None, None
     for part in loc:
         if isinstance(part, int):

@@ -33,8 +33,7 @@ def _model(robot_spec):
 
 
 def _worst(obstacle, points: np.ndarray) -> tuple[str, float]:
-    """The part of the body nearest to the obstacle (a segment, or for a wall a body point) and
-    its clearance, m."""
+    """The part of the body nearest to the obstacle (a segment; for a wall a point) and its clearance, m."""
     clearances = obstacle.clearances(points)
     i = int(np.argmin(clearances))
     body = obstacle.body_for(points)

@@ -76,8 +76,8 @@ def trace_files(resolved: Any) -> list[tuple[tuple[str | int, ...], str]]:
 
 @spec
 class TraceSpec(Spec):
-    """A marker trace: exactly one of ``csv``, ``c3d`` (files, absolute once loaded) or ``keyframes``
-    (``kind``); ``rotation`` (3×3) and ``translation`` (m) map the capture frame to the base frame."""
+    """A marker trace in its capture ``frame``: exactly one of ``csv``, ``c3d`` (files, absolute once
+    loaded) or ``keyframes`` (``kind``)."""
 
     csv: Text() = key("a CSV file (columns time, <label>_x, _y, _z), relative to the file that says it", None)
     c3d: Text() = key("a C3D file (Vicon Nexus export), relative to the file that says it", None)

@@ -89,10 +89,9 @@ class Rates(Spec):
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         for slow, what in (("erg", "ERG"), ("perception", "perception")):
-            rate = getattr(self, slow)
-            if checks.ticks_per(self.control, rate) is None:
+            if checks.ticks_per(self.control, getattr(self, slow)) is None:
                 message = f"the control rate ({fmt(self.control)} Hz) must be a whole multiple of the {what} rate"
-                yield (slow,), f"{message} ({fmt(rate)} Hz)"
+                yield (slow,), f"{message} ({fmt(getattr(self, slow))} Hz)"
 
 
 def _inertia(value: np.ndarray | None) -> np.ndarray | None:

@@ -132,8 +132,7 @@ class _Pass:
         return validate(LimitsSpec, robot.get("limits", {}))[0] if isinstance(robot, dict) else None
 
     def obstacle_names(self) -> None:
-        """Unique, not reserved; every valid one is known to the expect paths (also when the rest
-        of its obstacle is not valid)."""
+        """Unique, not reserved; each valid one is known to expect (also if the rest of its obstacle is not)."""
         first: dict[str, KeyPath] = {}
         for kind, here, items, item in self.raw_obstacles():
             name = item.get("name") if isinstance(item, dict) else None

@@ -120,7 +120,6 @@ def _distribution(value: object) -> Any:
             f"got {show(value)}"
         )
     ((kind, args),) = value.items()
-    problem = None
     if kind not in DISTRIBUTIONS:
         problem = f"unknown distribution {excerpt(kind)}{suggest(str(kind), DISTRIBUTIONS)}"
     elif kind == "choice":
@@ -240,8 +239,7 @@ class SweepSpec:
             yield Parameters(tuple(pair for chunk in chunks for pair in chunk), repeat)
 
     def assignments(self, parameters: Parameters) -> list[tuple[KeyPath, Any, Location]]:
-        """The (key path, value, location) a case sets on the base scenario: ``set`` first, then
-        its axes, then the repeat's seed."""
+        """The (key path, value, location) a case sets: ``set`` first, then its axes, then the repeat's seed."""
         axes = {axis.key: axis for _, group in self.groups for axis in group}
         out = [(axis.path, axis.values[0], axis.location) for axis in self.fixed]
         out += [(axes[key].path, value, axes[key].location) for key, value in parameters.values]
