@@ -246,7 +246,8 @@ class NotTaken:
 
 
 def _extra(info: Any) -> dict[str, Any]:
-    return info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    extra = getattr(info, "json_schema_extra", None)  # info: a field, or None
+    return extra if isinstance(extra, dict) else {}
 
 
 def reject(problems: list[tuple[KeyPath, str, int]]) -> Any:
@@ -286,12 +287,10 @@ def message(root: Any, error: Any) -> str:
     """One of pydantic's errors, as the user reads it."""
     kind, loc, value, ctx = error["type"], tuple(error["loc"]), error.get("input"), error.get("ctx") or {}
     owner, info, index = field_at(root, loc)
-    extra = _extra(info) if info is not None else {}
-    meta = _metadata(info) if info is not None else _metadata(root)
-    why = next((m.text for m in meta if isinstance(m, Why)), "")
+    meta = _metadata(root if info is None else info)
     length = next((m.lengths for m in meta if isinstance(m, Length)), ())
     if value is MISSING or kind == "missing":
-        return f"required key is missing{extra.get('hint', '')}"
+        return f"required key is missing{_extra(info).get('hint', '')}"
     if isinstance(value, NotTaken) or kind in ("unexpected_keyword_argument", "extra_forbidden"):
         names = value.names if isinstance(value, NotTaken) else list(getattr(owner, "__pydantic_fields__", {}))
         return f"unknown key {excerpt(loc[-1])}{suggest(str(loc[-1]), names)}"
@@ -300,17 +299,17 @@ def message(root: Any, error: Any) -> str:
     if kind in ("list_type", "tuple_type"):
         expected = " or ".join(map(str, length))
         return f"expected a list of {expected} numbers, got {show(value)}" if length else _list(value)
-    text = _TEXTS.get(kind)
-    got = show(value)
+    template = _TEXTS.get(kind)
     if kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
-        text = f"number too large, got {excerpt(value)}"
-    elif text is not None:
-        bound = {k: fmt(v) if isinstance(v, float) else v for k, v in ctx.items()}
-        if "pattern" in bound:
-            bound["pattern"] = str(bound["pattern"]).removeprefix("^(?:").removesuffix(")$")
-        text = text.format(**bound, why=why, got=got, choices=str(ctx.get("expected", "")).replace(", ", " or "))
-    else:
+        template = "number too large, got {got}"
+    if template is None:
         text = error["msg"]
+    else:
+        bound = {k: fmt(v) if isinstance(v, float) else v for k, v in ctx.items()}
+        bound["pattern"] = str(ctx.get("pattern", "")).removeprefix("^(?:").removesuffix(")$")
+        why = next((m.text for m in meta if isinstance(m, Why)), "")
+        choices = str(ctx.get("expected", "")).replace(", ", " or ")
+        text = template.format(**bound, why=why, got=show(value), choices=choices)
     if length == (7,) and index is not None and kind != "rule":
         text += f" (joint {index + 1})"
     return text
