@@ -68,17 +68,15 @@ def base_collisions(obstacles_spec) -> Iterator[tuple[str, int, str]]:
                 yield kind.group, i, f"{cuts}, which no controller can move: move the obstacle"
 
 
-def starting_collisions(robot_spec, obstacles_spec) -> list[str]:
+def starting_collisions(robot_spec, obstacles_spec) -> Iterator[str]:
     """One message per static obstacle that the initial configuration q0 is in, or within δ of."""
-    messages = []
     model = "the paper's segments" if robot_spec.radii is None else "its capsules"
     for name, part, clearance, delta in _collisions(robot_spec, obstacles_spec, robot_spec.q0):
         where = "inside" if clearance < 0.0 else f"within the static margin δ = {delta:g} m of"
-        messages.append(
+        yield (
             f"the robot starts {where} obstacle {name!r}: {part} has a clearance of {clearance:.4f} m "
             f"({model}); move q0 or the obstacle"
         )
-    return messages
 
 
 def step_collisions(robot_spec, obstacles_spec, steps: Sequence) -> Iterator[tuple[int, str]]:
