@@ -146,10 +146,7 @@ def _distribution(value: object) -> Any:
 
 Values = Annotated[tuple[Any, ...], PlainValidator(_values)]
 Distribution = Annotated[Any, PlainValidator(_distribution)]
-
-
-def _not_empty(group: dict) -> dict:
-    return group if group else fail("a zip group needs at least one axis")
+ZipGroup = Annotated[dict[str, Values], AfterValidator(lambda g: g or fail("a zip group needs at least one axis"))]
 
 
 @section
@@ -191,7 +188,7 @@ class SweepFile(Spec):
     )
     set: dict[str, Any] = key("key path: value, set in every case", {})
     grid: dict[str, Values] = key("key path: values (a list, or {from, to, num} / {from, to, step}), crossed", {})
-    zip: Items(Annotated[dict[str, Values], AfterValidator(_not_empty)]) = key("groups of axes that vary together", ())
+    zip: Items(ZipGroup) = key("groups of axes that vary together", ())
     random: RandomSpec = key("seeded draws", None)
     repeat: RepeatSpec = key("each case several times", None)
     metrics: Names(0, "metric paths (as in expect:)") = key("the columns of the printed table", ())
