@@ -34,9 +34,6 @@ from ergsim.scenario.errors import (
 from ergsim.scenario.schema import Scenario
 from ergsim.scenario.semantic import build_scenario
 
-_MERGE_TAG = "tag:yaml.org,2002:merge"
-_MAP_TAG = "tag:yaml.org,2002:map"
-_SEQ_TAG = "tag:yaml.org,2002:seq"
 # YAML 1.2 floats that PyYAML (YAML 1.1) reads as strings: 1e-3, 1.5e3 (no dot, or no exponent sign).
 _FLOAT = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)[eE][-+]?[0-9]+")
 
@@ -420,7 +417,7 @@ class _Walker:
         if len(path) > MAX_DEPTH:
             self.hard(node, path[:MAX_DEPTH], TOO_DEEP)
             raise _Failed
-        if not isinstance(node, yaml.ScalarNode) and node.tag not in (_MAP_TAG, _SEQ_TAG):
+        if not isinstance(node, yaml.ScalarNode) and node.tag not in ("tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"):
             self.hard(node, path, f"unsupported YAML tag {excerpt(node.tag)} (plain mappings, lists and scalars only)")
             return None
         self.active.add(id(node))
@@ -437,7 +434,7 @@ class _Walker:
     def mapping(self, node: yaml.MappingNode, path: KeyPath) -> dict[str, Any]:
         first: dict[str, int] = {}
         for key_node, _ in node.value:
-            if key_node.tag == _MERGE_TAG or not isinstance(key_node, yaml.ScalarNode):
+            if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
                 continue
             key = key_node.value
             if key in first:

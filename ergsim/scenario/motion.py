@@ -63,14 +63,10 @@ class MarkerKeyframe(Spec):
     markers: dict[str, Vec3] = key("m, marker name: position in the capture frame")
 
 
-#: The keys of a trace that name a file.
-TRACE_FILE_KEYS = ("csv", "c3d")
-
-
 def trace_files(resolved: Any) -> list[tuple[tuple[str | int, ...], str]]:
     """(key path, file) of every trace file of a scenario document: ``(("humans", 0, "trace", "csv"), "op.csv")``."""
     traces = [(path, item) for path, item in walk(resolved) if path and path[-1] == "trace" and isinstance(item, dict)]
-    found = [((*path, k), item[k]) for path, item in traces for k in TRACE_FILE_KEYS if isinstance(item.get(k), str)]
+    found = [((*path, k), item[k]) for path, item in traces for k in ("csv", "c3d") if isinstance(item.get(k), str)]
     return sorted(found, key=lambda entry: [str(p) for p in entry[0]])
 
 

@@ -236,7 +236,6 @@ TERM_KEYS = {
     "ee_velocity": ("kappa", "margin"),
 }
 TERM_NAMES = tuple(TERM_KEYS)
-TERM_HINT = " (give its parameters, or write {enabled: false} to drop the term)"
 
 
 @spec
@@ -284,7 +283,7 @@ TerminalSets = Annotated[tuple[str, ...], PlainValidator(_terminal_sets), PlainS
 
 
 def _term(description: str) -> Any:
-    return optional(description, hint=TERM_HINT)
+    return optional(description, hint=" (give its parameters, or write {enabled: false} to drop the term)")
 
 
 @spec

@@ -43,7 +43,6 @@ from ergsim.scenario.errors import Location, Problem, Report, ScenarioError
 from ergsim.scenario.loader import parse_key_path, read_yaml
 from ergsim.scenario.schema import folder_name_error
 
-LOG_POLICIES = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "log_uniform", "choice")
 #: The most cases a sweep may have (each is validated before the first runs): split a larger one.
 MAX_CASES = 10_000
@@ -192,7 +191,7 @@ class SweepFile(Spec):
     random: RandomSpec = key("seeded draws", None)
     repeat: RepeatSpec = key("each case several times", None)
     metrics: Names(0, "metric paths (as in expect:)") = key("the columns of the printed table", ())
-    logs: Text(choices=LOG_POLICIES) = key("which cases keep their MCAP log", "failed")
+    logs: Text(choices=("none", "failed", "all")) = key("which cases keep their MCAP log", "failed")
     timeout: Positive = key("s of wall time per case (past it: timed_out)", None)
 
 
