@@ -99,15 +99,17 @@ def fail(message: str) -> Any:
 
 
 @dataclasses.dataclass(frozen=True)
-class Why:
-    """Metadata of a type: why its upper bound or pattern is what it is, for the message."""
+class Note:
+    """Metadata of a type for its messages and the reference: why its upper bound or pattern is what
+    it is, the lengths a vector may have (a 7-vector's messages name the joint)."""
 
-    text: str
+    why: str = ""
+    lengths: tuple[int, ...] = ()
 
 
 def Number(*, gt: float | None = None, ge: float | None = None, lt: float | None = None, why: str = "") -> Any:
     """A finite number (an integer is one, a boolean is not) within the bounds (``why`` says why)."""
-    return Annotated[float, Strict(), Field(gt=gt, ge=ge, lt=lt, allow_inf_nan=False), Why(why)]
+    return Annotated[float, Strict(), Field(gt=gt, ge=ge, lt=lt, allow_inf_nan=False), Note(why)]
 
 
 Real = Number()
@@ -117,7 +119,7 @@ NonNegative = Number(ge=0)
 
 def Integer(*, ge: int | None = None, le: int | None = None, why: str = "") -> Any:
     """A whole number (not a float or a boolean) within the bounds (``why`` says why)."""
-    return Annotated[int, Strict(), Field(ge=ge, le=le), Why(why)]
+    return Annotated[int, Strict(), Field(ge=ge, le=le), Note(why)]
 
 
 Flag = Annotated[bool, Strict()]
@@ -127,14 +129,7 @@ def Text(*, choices: Sequence[str] = (), pattern: str | None = None, why: str = 
     """A string, one of ``choices`` or matching ``pattern`` as a whole (``why`` says why)."""
     if choices:
         return Literal[tuple(choices)]
-    return Annotated[str, Strict(), Field(pattern=None if pattern is None else f"^(?:{pattern})$"), Why(why)]
-
-
-@dataclasses.dataclass(frozen=True)
-class Length:
-    """Metadata of a vector: the lengths it may have (a 7-vector's messages name the joint)."""
-
-    lengths: tuple[int, ...]
+    return Annotated[str, Strict(), Field(pattern=None if pattern is None else f"^(?:{pattern})$"), Note(why)]
 
 
 def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float | None = None) -> Any:
@@ -148,7 +143,7 @@ def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float 
             lambda values: frozen_array(values) if len(values) in lengths else fail(wrong.format(len(values)))
         ),
         PlainSerializer(lambda array: np.asarray(array).tolist()),
-        Length(lengths),
+        Note(lengths=lengths),
     ]
 
 
@@ -288,7 +283,7 @@ def message(root: Any, error: Any) -> str:
     kind, loc, value, ctx = error["type"], tuple(error["loc"]), error.get("input"), error.get("ctx") or {}
     owner, info, index = field_at(root, loc)
     meta = _metadata(root if info is None else info)
-    length = next((m.lengths for m in meta if isinstance(m, Length)), ())
+    length = next((m.lengths for m in meta if isinstance(m, Note) and m.lengths), ())
     if value is MISSING or kind == "missing":
         return f"required key is missing{_extra(info).get('hint', '')}"
     if isinstance(value, NotTaken) or kind in ("unexpected_keyword_argument", "extra_forbidden"):
@@ -307,7 +302,7 @@ def message(root: Any, error: Any) -> str:
     else:
         bound = {k: fmt(v) if isinstance(v, float) else v for k, v in ctx.items()}
         bound["pattern"] = str(ctx.get("pattern", "")).removeprefix("^(?:").removesuffix(")$")
-        why = next((m.text for m in meta if isinstance(m, Why)), "")
+        why = next((m.why for m in meta if isinstance(m, Note) and m.why), "")
         choices = str(ctx.get("expected", "")).replace(", ", " or ")
         text = template.format(**bound, why=why, got=show(value), choices=choices)
     if length == (7,) and index is not None and kind != "rule":

@@ -13,7 +13,7 @@ from typing import Any, Literal, get_args, get_origin
 from annotated_types import Ge, Gt, Le, Lt
 from pydantic.fields import FieldInfo
 
-from ergsim.keys import Length, Why, _extra, _metadata, key_unit, section_of
+from ergsim.keys import Note, _extra, _metadata, key_unit, section_of
 from ergsim.scenario.schema import TERM_KEYS, Document, TermSpec
 
 PATH = Path(__file__).resolve().parents[2] / "docs" / "scenario-reference.md"
@@ -64,12 +64,12 @@ def _value(info: FieldInfo, inner: type | None, many: bool) -> str:
     meta = _metadata(info)
     signs = ((Gt, "gt", ">"), (Ge, "ge", "≥"), (Lt, "lt", "<"), (Le, "le", "≤"))
     bounds = [f"{sign} {getattr(item, name):g}" for item in meta for cls, name, sign in signs if isinstance(item, cls)]
-    lengths = next((m.lengths for m in meta if isinstance(m, Length)), None)
+    lengths = next((m.lengths for m in meta if isinstance(m, Note) and m.lengths), None)
     base = _kind(info.annotation)
     if lengths is not None:
         base = f"list of {' or '.join(map(str, lengths))} numbers"
         base = f"mapping of names to {base.replace('list', 'lists')}" if get_origin(info.annotation) is dict else base
-    why = next((m.text.strip() for m in meta if isinstance(m, Why) and m.text), "")
+    why = next((m.why.strip() for m in meta if isinstance(m, Note) and m.why), "")
     return _cell(" ".join([base, ", ".join(dict.fromkeys(bounds)), why]).strip())
 
 
