@@ -375,17 +375,16 @@ def _parse_yaml(
         if node is None:
             return None
         return _Walker(loader, file, locations, problems).build(node, base)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = None if mark is None else mark.line + 1
-        what = f"{exc.problem} ({exc.context})" if exc.context else str(exc.problem)
-        problems.hard.append(Problem(file, line, "", f"YAML syntax error: {what}"))
-        raise _Failed from exc
-    except yaml.YAMLError as exc:
-        problems.hard.append(Problem(file, None, "", f"not valid YAML: {excerpt(str(exc), 200)}"))
-        raise _Failed from exc
-    except RecursionError as exc:  # PyYAML composes nodes recursively
-        problems.hard.append(Problem(file, None, "", TOO_DEEP))
+    except (yaml.YAMLError, RecursionError) as exc:
+        if isinstance(exc, yaml.MarkedYAMLError):
+            mark = exc.problem_mark or exc.context_mark
+            what = f"{exc.problem} ({exc.context})" if exc.context else str(exc.problem)
+            problem = Problem(file, None if mark is None else mark.line + 1, "", f"YAML syntax error: {what}")
+        elif isinstance(exc, yaml.YAMLError):
+            problem = Problem(file, None, "", f"not valid YAML: {excerpt(str(exc), 200)}")
+        else:  # a RecursionError: PyYAML composes nodes recursively
+            problem = Problem(file, None, "", TOO_DEEP)
+        problems.hard.append(problem)
         raise _Failed from exc
     finally:
         loader.dispose()
