@@ -133,8 +133,7 @@ class Reader:
         if not isinstance(expect, dict):
             self.error(path, f"expected a mapping, got {show(expect)}")
             return None
-        checks = self.checks(path, expect, self.metrics, ("windows",))
-        return Expectations(tuple(checks), expect)
+        return Expectations(tuple(self.checks(path, expect, self.metrics, ("windows",))), expect)
 
     def value(self, annotation: Any, path: KeyPath, value: object, what: str = "") -> Any:
         valid, found = validate(annotation, value)
@@ -180,10 +179,9 @@ class Reader:
                 check = f"{prefix}.{name}" if prefix else str(name)
                 if not prefix and check in special:
                     out.extend(self.windows(at, value) if check == "windows" else ())
+                elif check in found:
+                    self.error(at, self.given_twice(check, here, found[check], at))
                 elif check in metrics:
-                    if check in found:
-                        self.error(at, self.given_twice(check, here, found[check], at))
-                        continue
                     found[check] = at
                     expectation = self.expectation(at, check, value)
                     if expectation is not None:
