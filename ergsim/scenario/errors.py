@@ -95,12 +95,8 @@ class Report:
 
 def in_file_order(problems: list[Problem]) -> list[Problem]:
     """Problems grouped by file (in order of first appearance, ``--set`` last), by line within a file."""
-    files: dict[str | None, int] = {}
-    for problem in problems:
-        if problem.file != OVERRIDE_FILE:
-            files.setdefault(problem.file, len(files))
-    files[OVERRIDE_FILE] = len(files)
-    return sorted(problems, key=lambda p: (files[p.file], -1 if p.line is None else p.line))
+    files = list(dict.fromkeys([*(p.file for p in problems if p.file != OVERRIDE_FILE), OVERRIDE_FILE]))
+    return sorted(problems, key=lambda p: (files.index(p.file), -1 if p.line is None else p.line))
 
 
 def bounded(problems: Sequence[Problem], limit: int = MAX_PROBLEMS) -> list[Problem]:
