@@ -242,8 +242,8 @@ class _Pass:
     def governor(self) -> None:
         erg, safety, limits = self.s.get("erg"), self.s.get("safety"), self.limits
         term = erg.joint_position if erg is not None else None
-        if term is not None and term.margin and limits is not None and np.all(limits.q_min < limits.q_max):
-            half = float(np.min(np.asarray(limits.q_max) - np.asarray(limits.q_min))) / 2.0
+        if term is not None and term.margin and limits is not None:  # valid limits: q_min < q_max
+            half = float(np.min(limits.q_max - limits.q_min)) / 2.0
             if not term.margin < half:
                 message = f"must leave a joint range (below {fmt(half)} rad), got {fmt(term.margin)}"
                 self.error(("erg", "joint_position", "margin"), message)
@@ -259,7 +259,7 @@ class _Pass:
             self.error(("safety", "method"), "nf_only uses the ERG's navigation field: erg.enabled must be true")
         reference = self.s.get("reference")
         if reference is not None and erg is not None and safety is not None and limits is not None:
-            for i, step in enumerate(reference.joint_steps if np.all(limits.q_min < limits.q_max) else ()):
+            for i, step in enumerate(reference.joint_steps):
                 for joint in limits.outside(step.q):
                     self.report.warning(
                         ("reference", "joint_steps", i, "q"),
