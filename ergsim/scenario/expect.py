@@ -122,7 +122,9 @@ class Reader:
     reporting each problem at its key path. ``names_failed``: an obstacle or a person was rejected,
     so a check of an unknown one may be unknown only because of that (and is not reported)."""
 
-    def __init__(self, report: Report, obstacle_names: tuple[str, ...], perceived: tuple[str, ...], names_failed: bool):
+    def __init__(
+        self, report: Report, obstacle_names: tuple[str, ...], perceived: tuple[str, ...], names_failed: bool
+    ) -> None:
         self.report = report
         self.error = report.error
         self.metrics = metric_paths(obstacle_names, perceived, tuple(KINDS))
