@@ -105,9 +105,7 @@ def _values(value: object) -> tuple[Any, ...]:
         return tuple(value) if value else fail("an axis needs at least one value, got an empty list")
     if isinstance(value, dict):
         found, problems = validate(RangeSpec, value)
-        if problems:
-            reject(problems)
-        return found.values
+        return reject(problems) if problems else found.values
     return fail(f"expected a list of values or {{from, to, num}} / {{from, to, step}}, got {show(value)}")
 
 
@@ -129,9 +127,7 @@ def _distribution(value: object) -> Any:
         problem = f"expected [low, high], got {show(args)}"
     else:
         bounds, problems = validate(tuple[Real, Real], args)
-        if problems:
-            reject([((kind, *p), m, r) for p, m, r in problems])
-        low, high = bounds
+        low, high = reject([((kind, *p), m, r) for p, m, r in problems]) if problems else bounds
         if not low < high:
             problem = f"low must be below high, got [{fmt(low)}, {fmt(high)}]"
         elif kind == "log_uniform" and low <= 0:
