@@ -39,10 +39,8 @@ def _worst(obstacle, points: np.ndarray) -> tuple[str, float]:
     body = obstacle.body_for(points)
     if not obstacle.per_point:
         return f"segment {body.label(i)}", float(clearances[i])
-    labels = [f"p{k + 1}" for k in range(points.shape[0])]
-    if body.extra_offsets.size:
-        labels[-body.extra_offsets.shape[0] :] = ["the payload"] * body.extra_offsets.shape[0]
-    return f"point {labels[i]}", float(clearances[i])
+    payload = i >= points.shape[0] - body.extra_offsets.shape[0]  # the body points beyond p_(n+1)
+    return f"point {'the payload' if payload else f'p{i + 1}'}", float(clearances[i])
 
 
 def _collisions(robot_spec, obstacles_spec, q: np.ndarray) -> Iterator[tuple[str, str, float, float]]:
