@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import itertools
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -98,15 +99,17 @@ def fail(message: str) -> Any:
 
 
 @dataclasses.dataclass(frozen=True)
-class Why:
-    """Metadata of a type: why its upper bound or pattern is what it is, for the message."""
+class Note:
+    """Metadata of a type for its messages and the reference: why its upper bound or pattern is what
+    it is, the lengths a vector may have (a 7-vector's messages name the joint)."""
 
-    text: str
+    why: str = ""
+    lengths: tuple[int, ...] = ()
 
 
 def Number(*, gt: float | None = None, ge: float | None = None, lt: float | None = None, why: str = "") -> Any:
     """A finite number (an integer is one, a boolean is not) within the bounds (``why`` says why)."""
-    return Annotated[float, Strict(), Field(gt=gt, ge=ge, lt=lt, allow_inf_nan=False), Why(why)]
+    return Annotated[float, Strict(), Field(gt=gt, ge=ge, lt=lt, allow_inf_nan=False), Note(why)]
 
 
 Real = Number()
@@ -116,7 +119,7 @@ NonNegative = Number(ge=0)
 
 def Integer(*, ge: int | None = None, le: int | None = None, why: str = "") -> Any:
     """A whole number (not a float or a boolean) within the bounds (``why`` says why)."""
-    return Annotated[int, Strict(), Field(ge=ge, le=le), Why(why)]
+    return Annotated[int, Strict(), Field(ge=ge, le=le), Note(why)]
 
 
 Flag = Annotated[bool, Strict()]
@@ -126,14 +129,7 @@ def Text(*, choices: Sequence[str] = (), pattern: str | None = None, why: str = 
     """A string, one of ``choices`` or matching ``pattern`` as a whole (``why`` says why)."""
     if choices:
         return Literal[tuple(choices)]
-    return Annotated[str, Strict(), Field(pattern=None if pattern is None else f"^(?:{pattern})$"), Why(why)]
-
-
-@dataclasses.dataclass(frozen=True)
-class Length:
-    """Metadata of a vector: the lengths it may have (a 7-vector's messages name the joint)."""
-
-    lengths: tuple[int, ...]
+    return Annotated[str, Strict(), Field(pattern=None if pattern is None else f"^(?:{pattern})$"), Note(why)]
 
 
 def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float | None = None) -> Any:
@@ -141,14 +137,18 @@ def Vector(length: int | tuple[int, ...], *, gt: float | None = None, ge: float 
     lengths = (length,) if isinstance(length, int) else tuple(length)
     wrong = f"expected {' or '.join(map(str, lengths))} values, got {{}}"
     return Annotated[
-        list[Annotated[float, Strict(), Field(gt=gt, ge=ge, allow_inf_nan=False)]],
+        list[Number(gt=gt, ge=ge)],
         BeforeValidator(lambda value: value.tolist() if isinstance(value, np.ndarray) else value),
         AfterValidator(
             lambda values: frozen_array(values) if len(values) in lengths else fail(wrong.format(len(values)))
         ),
         PlainSerializer(lambda array: np.asarray(array).tolist()),
-        Length(lengths),
+        Note(lengths=lengths),
     ]
+
+
+Vec3 = Vector(3)
+"""Three numbers: a point or a direction (m), or roll, pitch and yaw."""
 
 
 def Items(item: type) -> Any:
@@ -171,13 +171,15 @@ def Names(minimum: int = 1, what: str = "names") -> Any:
     return Annotated[tuple[str, ...], pydantic.PlainValidator(check), PlainSerializer(list)]
 
 
-REQUIRED: Any = object()
+MISSING: Any = object()
+"""A required key not given: :func:`key`'s default for one, and what a before validator puts in the
+place of a demanded key (:func:`optional`); its error says the key is missing."""
 
 
-def key(description: str, default: Any = REQUIRED, *, hint: str = "", **kw: Any) -> Any:
+def key(description: str, default: Any = MISSING, *, hint: str = "", **kw: Any) -> Any:
     """A key: its ``description`` (unit first: "m, static margin δ"), ``default`` (absent: required,
     its "missing" message ending with ``hint``; None: optional) and more of pydantic's ``Field``."""
-    if default is REQUIRED:
+    if default is MISSING:
         return Field(description=description, json_schema_extra={"hint": hint} if hint else None, **kw)
     return Field(default, description=description, validate_default=default is not None, **kw)
 
@@ -218,11 +220,8 @@ class Spec:
     def plain(self, data: dict[str, Any]) -> dict[str, Any]:
         """This section in the resolved document: absent keys that do not accept null left out."""
         fields = type(self).__pydantic_fields__
-
-        def null(info: Any) -> bool:
-            return type(None) in get_args(info.annotation) and not _extra(info).get("demanded")
-
-        return {n: v for n, v in data.items() if v is not None or null(fields[n])}
+        nulls = {n for n, f in fields.items() if type(None) in get_args(f.annotation) and not _extra(f).get("demanded")}
+        return {n: v for n, v in data.items() if v is not None or n in nulls}
 
     @pydantic.model_serializer(mode="wrap")
     def _plain(self, handler: Callable[[Any], dict[str, Any]]) -> dict[str, Any] | None:
@@ -234,13 +233,6 @@ def dump(value: Spec) -> dict[str, Any]:
     return TypeAdapter(type(value)).dump_python(value, mode="json")
 
 
-class Missing:
-    """Stands in for a demanded key that is not given (:func:`optional`): its error says it is missing."""
-
-
-MISSING = Missing()
-
-
 class NotTaken:
     """Stands in for a key its place does not take (an ERG term's): its error names those it takes."""
 
@@ -249,7 +241,8 @@ class NotTaken:
 
 
 def _extra(info: Any) -> dict[str, Any]:
-    return info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    extra = getattr(info, "json_schema_extra", None)  # info: a field, or None
+    return extra if isinstance(extra, dict) else {}
 
 
 def reject(problems: list[tuple[KeyPath, str, int]]) -> Any:
@@ -267,17 +260,10 @@ def validate(annotation: Any, data: Any) -> tuple[Any, list[tuple[KeyPath, str, 
         return None, problems(annotation, error)
 
 
-_ADAPTERS: dict[Any, TypeAdapter] = {}
-
-
+@functools.cache
 def _adapter(annotation: Any) -> TypeAdapter:
-    """pydantic's validator of ``annotation``, built once (if it is hashable)."""
-    try:
-        return _ADAPTERS[annotation]
-    except KeyError:
-        return _ADAPTERS.setdefault(annotation, TypeAdapter(annotation))
-    except TypeError:
-        return TypeAdapter(annotation)
+    """pydantic's validator of ``annotation``, built once."""
+    return TypeAdapter(annotation)
 
 
 def problems(root: Any, error: ValidationError) -> list[tuple[KeyPath, str, int]]:
@@ -296,34 +282,29 @@ def message(root: Any, error: Any) -> str:
     """One of pydantic's errors, as the user reads it."""
     kind, loc, value, ctx = error["type"], tuple(error["loc"]), error.get("input"), error.get("ctx") or {}
     owner, info, index = field_at(root, loc)
-    extra = _extra(info) if info is not None else {}
-    meta = _metadata(info) if info is not None else _metadata(root)
-    why = next((m.text for m in meta if isinstance(m, Why)), "")
-    length = next((m.lengths for m in meta if isinstance(m, Length)), ())
-    if isinstance(value, Missing) or kind == "missing":
-        return f"required key is missing{extra.get('hint', '')}"
-    if isinstance(value, NotTaken):
-        return f"unknown key {excerpt(loc[-1])}{suggest(str(loc[-1]), value.names)}"
-    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
-        owner, _, _ = field_at(root, loc[:-1], section=True)
-        names = list(getattr(owner, "__pydantic_fields__", {}))
+    meta = _metadata(root if info is None else info)
+    length = next((m.lengths for m in meta if isinstance(m, Note) and m.lengths), ())
+    if value is MISSING or kind == "missing":
+        return f"required key is missing{_extra(info).get('hint', '')}"
+    if isinstance(value, NotTaken) or kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        names = value.names if isinstance(value, NotTaken) else list(getattr(owner, "__pydantic_fields__", {}))
         return f"unknown key {excerpt(loc[-1])}{suggest(str(loc[-1]), names)}"
     if kind in ("dataclass_type", "dataclass_exact_type", "dict_type", "model_type"):
         return f"expected a mapping, got {show(value)}"
     if kind in ("list_type", "tuple_type"):
         expected = " or ".join(map(str, length))
         return f"expected a list of {expected} numbers, got {show(value)}" if length else _list(value)
-    text = _TEXTS.get(kind)
-    got = excerpt(value) if isinstance(value, int) and not isinstance(value, bool) else show(value)
+    template = _TEXTS.get(kind)
     if kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
-        text = f"number too large, got {excerpt(value)}"
-    elif text is not None:
-        bound = {k: fmt(v) if isinstance(v, float) else v for k, v in ctx.items()}
-        if "pattern" in bound:
-            bound["pattern"] = str(bound["pattern"]).removeprefix("^(?:").removesuffix(")$")
-        text = text.format(**bound, why=why, got=got, choices=str(ctx.get("expected", "")).replace(", ", " or "))
-    else:
+        template = "number too large, got {got}"
+    if template is None:
         text = error["msg"]
+    else:
+        bound = {k: fmt(v) if isinstance(v, float) else v for k, v in ctx.items()}
+        bound["pattern"] = str(ctx.get("pattern", "")).removeprefix("^(?:").removesuffix(")$")
+        why = next((m.why for m in meta if isinstance(m, Note) and m.why), "")
+        choices = str(ctx.get("expected", "")).replace(", ", " or ")
+        text = template.format(**bound, why=why, got=show(value), choices=choices)
     if length == (7,) and index is not None and kind != "rule":
         text += f" (joint {index + 1})"
     return text
@@ -337,7 +318,6 @@ _TEXTS = {
     "less_than": "must be < {lt}{why}, got {got}",
     "less_than_equal": "must be <= {le}{why}, got {got}",
     "int_type": "expected an integer, got {got}",
-    "int_from_float": "expected an integer, got {got}",
     "bool_type": "expected true or false, got {got}",
     "string_type": "expected a string, got {got}",
     "literal_error": "must be {choices}, got {got}",
@@ -358,8 +338,8 @@ def _metadata(where: Any) -> list[Any]:
     return found
 
 
-def field_at(root: Any, loc: KeyPath, section: bool = False) -> tuple[Any, Any, int | None]:
-    """(section, field, list index after it) at ``loc`` below ``root``; ``section``: the one ``loc`` is."""
+def field_at(root: Any, loc: KeyPath) -> tuple[Any, Any, int | None]:
+    """(section, field, list index after it) at ``loc`` below ``root``; no field for an unknown key."""
     cls, info, index = section_of(root), None, None
     for part in loc:
         if isinstance(part, int):
@@ -367,10 +347,10 @@ def field_at(root: Any, loc: KeyPath, section: bool = False) -> tuple[Any, Any, 
             continue
         fields = getattr(cls, "__pydantic_fields__", None) or {}
         if part not in fields:
-            return (cls, None, None) if not section else (None, None, None)
+            return cls, None, None
         info, index = fields[part], None
         cls = section_of(info.annotation) or cls
-    return (cls, None, None) if section else (cls, info, index)
+    return cls, info, index
 
 
 def section_of(annotation: Any) -> Any:

@@ -33,17 +33,14 @@ def _model(robot_spec):
 
 
 def _worst(obstacle, points: np.ndarray) -> tuple[str, float]:
-    """The part of the body nearest to the obstacle (a segment, or for a wall a body point) and
-    its clearance, m."""
+    """The part of the body nearest to the obstacle (a segment; for a wall a point) and its clearance, m."""
     clearances = obstacle.clearances(points)
     i = int(np.argmin(clearances))
     body = obstacle.body_for(points)
     if not obstacle.per_point:
         return f"segment {body.label(i)}", float(clearances[i])
-    labels = [f"p{k + 1}" for k in range(points.shape[0])]
-    if body.extra_offsets.size:
-        labels[-body.extra_offsets.shape[0] :] = ["the payload"] * body.extra_offsets.shape[0]
-    return f"point {labels[i]}", float(clearances[i])
+    payload = i >= points.shape[0] - body.extra_offsets.shape[0]  # the body points beyond p_(n+1)
+    return f"point {'the payload' if payload else f'p{i + 1}'}", float(clearances[i])
 
 
 def _collisions(robot_spec, obstacles_spec, q: np.ndarray) -> Iterator[tuple[str, str, float, float]]:
@@ -69,17 +66,15 @@ def base_collisions(obstacles_spec) -> Iterator[tuple[str, int, str]]:
                 yield kind.group, i, f"{cuts}, which no controller can move: move the obstacle"
 
 
-def starting_collisions(robot_spec, obstacles_spec) -> list[str]:
+def starting_collisions(robot_spec, obstacles_spec) -> Iterator[str]:
     """One message per static obstacle that the initial configuration q0 is in, or within δ of."""
-    messages = []
     model = "the paper's segments" if robot_spec.radii is None else "its capsules"
     for name, part, clearance, delta in _collisions(robot_spec, obstacles_spec, robot_spec.q0):
         where = "inside" if clearance < 0.0 else f"within the static margin δ = {delta:g} m of"
-        messages.append(
+        yield (
             f"the robot starts {where} obstacle {name!r}: {part} has a clearance of {clearance:.4f} m "
             f"({model}); move q0 or the obstacle"
         )
-    return messages
 
 
 def step_collisions(robot_spec, obstacles_spec, steps: Sequence) -> Iterator[tuple[int, str]]:

@@ -34,9 +34,6 @@ from ergsim.scenario.errors import (
 from ergsim.scenario.schema import Scenario
 from ergsim.scenario.semantic import build_scenario
 
-_MERGE_TAG = "tag:yaml.org,2002:merge"
-_MAP_TAG = "tag:yaml.org,2002:map"
-_SEQ_TAG = "tag:yaml.org,2002:seq"
 # YAML 1.2 floats that PyYAML (YAML 1.1) reads as strings: 1e-3, 1.5e3 (no dot, or no exponent sign).
 _FLOAT = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)[eE][-+]?[0-9]+")
 
@@ -144,12 +141,9 @@ def _drop_steps_after_the_end(document: dict, locations: Locations, report: Repo
     )
     kept = [i for i in range(len(steps)) if i not in late]
     prefix = ("reference", "joint_steps")
-    moved = {}
-    for path in [p for p in locations if p[:2] == prefix and len(p) > 2]:
-        location = locations.pop(path)
-        if path[2] in kept:  # the kept steps keep their file:line under their new index
-            moved[(*prefix, kept.index(path[2]), *path[3:])] = location
-    locations.update(moved)
+    steps_at = {path: locations.pop(path) for path in [p for p in locations if p[:2] == prefix and len(p) > 2]}
+    # the kept steps keep their file:line under their new index
+    locations.update({(*prefix, kept.index(p[2]), *p[3:]): at for p, at in steps_at.items() if p[2] in kept})
     reference["joint_steps"] = [steps[i] for i in kept]
 
 
@@ -218,7 +212,7 @@ def _apply_override(
     key = format_key(path)
 
     def fail(message: str) -> None:
-        report.add(Problem(location[0], location[1], key, message))
+        report.problems.append(Problem(*location, key, message))
 
     if path[0] == "include":
         fail("includes are read before the overrides: change the file instead")
@@ -239,20 +233,15 @@ def _apply_override(
             fail(f"{format_key(done)} is {show(container)}, not a mapping or a list")
             return
         done.append(part)
-        if depth == len(path) - 1:
-            _replace(locations, tuple(done), value, location)
+        if depth == len(path) - 1:  # it and everything in its value now set at ``location``
+            _forget(locations, tuple(done))
+            locations.update((here, location) for here, _ in walk(value, tuple(done)))
             container[part] = value
         else:
             if isinstance(container, dict) and container.get(part) is None:
                 container[part] = {}
                 locations[tuple(done)] = location
             container = container[part]
-
-
-def _replace(locations: Locations, path: KeyPath, value: object, location: Location = (OVERRIDE_FILE, None)) -> None:
-    """Mark ``path`` and everything in ``value`` as set at ``location`` (and nothing else under it)."""
-    _forget(locations, path)
-    locations.update((here, location) for here, _ in walk(value, path))
 
 
 def _forget(locations: Locations, path: KeyPath) -> None:
@@ -386,17 +375,16 @@ def _parse_yaml(
         if node is None:
             return None
         return _Walker(loader, file, locations, problems).build(node, base)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = None if mark is None else mark.line + 1
-        what = f"{exc.problem} ({exc.context})" if exc.context else str(exc.problem)
-        problems.hard.append(Problem(file, line, "", f"YAML syntax error: {what}"))
-        raise _Failed from exc
-    except yaml.YAMLError as exc:
-        problems.hard.append(Problem(file, None, "", f"not valid YAML: {excerpt(str(exc), 200)}"))
-        raise _Failed from exc
-    except RecursionError as exc:  # PyYAML composes nodes recursively
-        problems.hard.append(Problem(file, None, "", TOO_DEEP))
+    except (yaml.YAMLError, RecursionError) as exc:
+        if isinstance(exc, yaml.MarkedYAMLError):
+            mark = exc.problem_mark or exc.context_mark
+            what = f"{exc.problem} ({exc.context})" if exc.context else str(exc.problem)
+            problem = Problem(file, None if mark is None else mark.line + 1, "", f"YAML syntax error: {what}")
+        elif isinstance(exc, yaml.YAMLError):
+            problem = Problem(file, None, "", f"not valid YAML: {excerpt(str(exc), 200)}")
+        else:  # a RecursionError: PyYAML composes nodes recursively
+            problem = Problem(file, None, "", TOO_DEEP)
+        problems.hard.append(problem)
         raise _Failed from exc
     finally:
         loader.dispose()
@@ -428,7 +416,7 @@ class _Walker:
         if len(path) > MAX_DEPTH:
             self.hard(node, path[:MAX_DEPTH], TOO_DEEP)
             raise _Failed
-        if not isinstance(node, yaml.ScalarNode) and node.tag not in (_MAP_TAG, _SEQ_TAG):
+        if not isinstance(node, yaml.ScalarNode) and node.tag not in ("tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"):
             self.hard(node, path, f"unsupported YAML tag {excerpt(node.tag)} (plain mappings, lists and scalars only)")
             return None
         self.active.add(id(node))
@@ -436,11 +424,8 @@ class _Walker:
             if isinstance(node, yaml.MappingNode):
                 return self.mapping(node, path)
             if isinstance(node, yaml.SequenceNode):
-                items = []
-                for i, item in enumerate(node.value):
-                    self.locations[(*path, i)] = (self.file, _line(item))
-                    items.append(self.build(item, (*path, i)))
-                return items
+                self.locations.update({(*path, i): (self.file, _line(item)) for i, item in enumerate(node.value)})
+                return [self.build(item, (*path, i)) for i, item in enumerate(node.value)]
             return self.scalar(node, path)
         finally:
             self.active.discard(id(node))
@@ -448,7 +433,7 @@ class _Walker:
     def mapping(self, node: yaml.MappingNode, path: KeyPath) -> dict[str, Any]:
         first: dict[str, int] = {}
         for key_node, _ in node.value:
-            if key_node.tag == _MERGE_TAG or not isinstance(key_node, yaml.ScalarNode):
+            if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
                 continue
             key = key_node.value
             if key in first:

@@ -30,7 +30,7 @@ from ergsim.keys import (
     Real,
     Spec,
     Text,
-    Vector,
+    Vec3,
     fail,
     frozen_array,
     increasing,
@@ -39,8 +39,6 @@ from ergsim.keys import (
     walk,
 )
 from ergsim.rotations import rotation_from_rpy_deg
-
-Vec3 = Vector(3)
 
 
 def _labels(value: object) -> dict[str, str]:
@@ -65,21 +63,17 @@ class MarkerKeyframe(Spec):
     markers: dict[str, Vec3] = key("m, marker name: position in the capture frame")
 
 
-#: The keys of a trace that name a file.
-TRACE_FILE_KEYS = ("csv", "c3d")
-
-
 def trace_files(resolved: Any) -> list[tuple[tuple[str | int, ...], str]]:
     """(key path, file) of every trace file of a scenario document: ``(("humans", 0, "trace", "csv"), "op.csv")``."""
     traces = [(path, item) for path, item in walk(resolved) if path and path[-1] == "trace" and isinstance(item, dict)]
-    found = [((*path, k), item[k]) for path, item in traces for k in TRACE_FILE_KEYS if isinstance(item.get(k), str)]
+    found = [((*path, k), item[k]) for path, item in traces for k in ("csv", "c3d") if isinstance(item.get(k), str)]
     return sorted(found, key=lambda entry: [str(p) for p in entry[0]])
 
 
 @spec
 class TraceSpec(Spec):
-    """A marker trace: exactly one of ``csv``, ``c3d`` (files, absolute once loaded) or ``keyframes``
-    (``kind``); ``rotation`` (3×3) and ``translation`` (m) map the capture frame to the base frame."""
+    """A marker trace in its capture ``frame``: exactly one of ``csv``, ``c3d`` (files, absolute once
+    loaded) or ``keyframes`` (``kind``)."""
 
     csv: Text() = key("a CSV file (columns time, <label>_x, _y, _z), relative to the file that says it", None)
     c3d: Text() = key("a C3D file (Vicon Nexus export), relative to the file that says it", None)
@@ -108,14 +102,6 @@ class TraceSpec(Spec):
         """The trace file (absolute), None for keyframes."""
         return None if self.kind == "keyframes" else Path(getattr(self, self.kind))
 
-    @functools.cached_property
-    def rotation(self) -> np.ndarray:
-        return frozen_array(rotation_from_rpy_deg(self.frame.rpy_deg))
-
-    @property
-    def translation(self) -> np.ndarray:
-        return self.frame.translation
-
     def load(self):
         """The trace in the robot base frame (a :class:`ergsim.human.MarkerTrace`), cached."""
         path = None if self.path is None else str(self.path)
@@ -133,7 +119,8 @@ class TraceSpec(Spec):
                 for k in self.keyframes
             )
         trace = _cached_trace(self.kind, path, mtime, self.units, markers, keyframes)
-        return trace.transformed(self.rotation, self.translation).started_at(self.start).played_at(self.speed)
+        frame = rotation_from_rpy_deg(self.frame.rpy_deg), self.frame.translation
+        return trace.transformed(*frame).started_at(self.start).played_at(self.speed)
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         if len(self.given) != 1:
@@ -222,8 +209,8 @@ class HumanPartSpec:
         return getattr(self.block, key, None) if key == "wrist_shift" else getattr(self.block, key)
 
 
-PARTS = ("head", "upper_arm", "lower_arm")
 PART_SPECS = {"head": HeadSpec, "upper_arm": UpperArmSpec, "lower_arm": LowerArmSpec}
+PARTS = tuple(PART_SPECS)
 HumanName = Text(pattern=r"[A-Za-z0-9-]+", why=" (it prefixes the obstacle names <human>_<part>)")
 
 

@@ -30,6 +30,7 @@ from ergsim.keys import (
     Positive,
     Spec,
     Text,
+    Vec3,
     Vector,
     fail,
     fmt,
@@ -43,7 +44,6 @@ from ergsim.keys import (
     validate,
 )
 from ergsim.obstacles import KINDS
-from ergsim.obstacles.kind import Vec3
 from ergsim.robot.capsules import panda_link_radii
 from ergsim.scenario.errors import Problem, Report
 from ergsim.scenario.expect import Expect, Expectation, window_events
@@ -89,10 +89,9 @@ class Rates(Spec):
 
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         for slow, what in (("erg", "ERG"), ("perception", "perception")):
-            rate = getattr(self, slow)
-            if checks.ticks_per(self.control, rate) is None:
+            if checks.ticks_per(self.control, getattr(self, slow)) is None:
                 message = f"the control rate ({fmt(self.control)} Hz) must be a whole multiple of the {what} rate"
-                yield (slow,), f"{message} ({fmt(rate)} Hz)"
+                yield (slow,), f"{message} ({fmt(getattr(self, slow))} Hz)"
 
 
 def _inertia(value: np.ndarray | None) -> np.ndarray | None:
@@ -237,7 +236,6 @@ TERM_KEYS = {
     "ee_velocity": ("kappa", "margin"),
 }
 TERM_NAMES = tuple(TERM_KEYS)
-TERM_HINT = " (give its parameters, or write {enabled: false} to drop the term)"
 
 
 @spec
@@ -285,7 +283,7 @@ TerminalSets = Annotated[tuple[str, ...], PlainValidator(_terminal_sets), PlainS
 
 
 def _term(description: str) -> Any:
-    return optional(description, hint=TERM_HINT)
+    return optional(description, hint=" (give its parameters, or write {enabled: false} to drop the term)")
 
 
 @spec
@@ -340,17 +338,12 @@ class ErgSpec(Spec):
             data[name] = term
         return data
 
-    @property
-    def terms(self) -> dict[str, TermSpec]:
-        """The five terms by name, in declaration order."""
-        return {name: getattr(self, name) for name in TERM_NAMES}
-
     def rules(self) -> Iterator[tuple[KeyPath, str]]:
         for name in ("torque", "joint_velocity", "ee_velocity"):
             margin = getattr(self, name).margin
             if margin is not None and not margin < 1.0:
                 yield (name, "margin"), f"is a fraction of the limit, below 1, got {fmt(margin)}"
-        if self.enabled and not any(term.enabled for term in self.terms.values()):
+        if self.enabled and not any(getattr(self, name).enabled for name in TERM_NAMES):
             yield (), f"at least one term ({', '.join(TERM_NAMES)}) must be enabled when the ERG is"
 
 

@@ -13,7 +13,7 @@ import operator
 import os
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
 
@@ -49,13 +49,11 @@ def build_scenario(
     sections = _sections(document, report)
     sections["expect"] = _Pass(report, document, sections).run()
     report.raise_if_errors()
-    valid = Document(**sections)
-    fields = {name: getattr(valid, name) for name in Document.__pydantic_fields__}
     return Scenario(
-        **fields,
+        **sections,
         source=source,
         source_text=source_text,
-        resolved=dump(valid),
+        resolved=dump(Document(**sections)),
         warnings=tuple(in_file_order(report.warnings)),
     )
 
@@ -63,8 +61,7 @@ def build_scenario(
 @functools.cache
 def key_type(cls: type, name: str) -> Any:
     """The type of the key ``name`` of section ``cls``, with its metadata (what a value must be)."""
-    info = cls.__pydantic_fields__[name]
-    return Annotated[(info.annotation, *info.metadata)] if info.metadata else info.annotation
+    return cls.__pydantic_fields__[name].rebuild_annotation()
 
 
 def _sections(document: dict[str, Any], report: Report) -> dict[str, Any]:
@@ -107,14 +104,12 @@ class _Pass:
 
     def __init__(self, report: Report, document: dict[str, Any], sections: dict[str, Any]) -> None:
         self.report = report
+        self.error = report.error
         self.document = document
         self.s = sections
         self.names: list[str] = []
         self.perceived: list[str] = []
         self.limits = self._limits()
-
-    def error(self, path: KeyPath, message: str) -> None:
-        self.report.error(path, message)
 
     def failed(self, *tops: str) -> bool:
         return any(problem.key.split(".")[0].split("[")[0] in tops for problem in self.report.errors)
@@ -126,8 +121,7 @@ class _Pass:
         self.times_and_traces()
         self.governor()
         self.collisions()
-        names_failed = self.failed("obstacles", "humans")
-        reader = Reader(self.report, tuple(self.names), tuple(self.perceived), tuple(KINDS), names_failed)
+        reader = Reader(self.report, tuple(self.names), tuple(self.perceived), self.failed("obstacles", "humans"))
         return reader.read(("expect",), self.document.get("expect", {}))
 
     def _limits(self) -> LimitsSpec | None:
@@ -138,8 +132,7 @@ class _Pass:
         return validate(LimitsSpec, robot.get("limits", {}))[0] if isinstance(robot, dict) else None
 
     def obstacle_names(self) -> None:
-        """Unique, not reserved; every valid one is known to the expect paths (also when the rest
-        of its obstacle is not valid)."""
+        """Unique, not reserved; each valid one is known to expect (also if the rest of its obstacle is not)."""
         first: dict[str, KeyPath] = {}
         for kind, here, items, item in self.raw_obstacles():
             name = item.get("name") if isinstance(item, dict) else None
@@ -219,10 +212,8 @@ class _Pass:
                     message = f"must be before the end of the run (duration {fmt(duration)} s), got {fmt(step.t)}"
                     self.error(("reference", "joint_steps", i, "t"), message)
         for i, human in enumerate(self.s.get("humans") or ()):
-            markers = {(part.part, key): getattr(part.block, key) for part in human.parts for key in part.block.MARKERS}
-            self.trace(
-                ("humans", i, "trace"), human.trace, duration, {("humans", i, *k): m for k, m in markers.items()}
-            )
+            markers = {("humans", i, p.part, k): getattr(p.block, k) for p in human.parts for k in p.block.MARKERS}
+            self.trace(("humans", i, "trace"), human.trace, duration, markers)
         plate = reference.pose.plate if reference is not None and reference.pose is not None else None
         if plate is not None:
             where = ("reference", "pose", "plate")
@@ -251,8 +242,8 @@ class _Pass:
     def governor(self) -> None:
         erg, safety, limits = self.s.get("erg"), self.s.get("safety"), self.limits
         term = erg.joint_position if erg is not None else None
-        if term is not None and term.margin and limits is not None and np.all(limits.q_min < limits.q_max):
-            half = float(np.min(np.asarray(limits.q_max) - np.asarray(limits.q_min))) / 2.0
+        if term is not None and term.margin and limits is not None:  # valid limits: q_min < q_max
+            half = float(np.min(limits.q_max - limits.q_min)) / 2.0
             if not term.margin < half:
                 message = f"must leave a joint range (below {fmt(half)} rad), got {fmt(term.margin)}"
                 self.error(("erg", "joint_position", "margin"), message)
@@ -268,7 +259,7 @@ class _Pass:
             self.error(("safety", "method"), "nf_only uses the ERG's navigation field: erg.enabled must be true")
         reference = self.s.get("reference")
         if reference is not None and erg is not None and safety is not None and limits is not None:
-            for i, step in enumerate(reference.joint_steps if np.all(limits.q_min < limits.q_max) else ()):
+            for i, step in enumerate(reference.joint_steps):
                 for joint in limits.outside(step.q):
                     self.report.warning(
                         ("reference", "joint_steps", i, "q"),

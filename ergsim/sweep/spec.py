@@ -43,7 +43,6 @@ from ergsim.scenario.errors import Location, Problem, Report, ScenarioError
 from ergsim.scenario.loader import parse_key_path, read_yaml
 from ergsim.scenario.schema import folder_name_error
 
-LOG_POLICIES = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "log_uniform", "choice")
 #: The most cases a sweep may have (each is validated before the first runs): split a larger one.
 MAX_CASES = 10_000
@@ -106,9 +105,7 @@ def _values(value: object) -> tuple[Any, ...]:
         return tuple(value) if value else fail("an axis needs at least one value, got an empty list")
     if isinstance(value, dict):
         found, problems = validate(RangeSpec, value)
-        if problems:
-            reject(problems)
-        return found.values
+        return reject(problems) if problems else found.values
     return fail(f"expected a list of values or {{from, to, num}} / {{from, to, step}}, got {show(value)}")
 
 
@@ -120,7 +117,6 @@ def _distribution(value: object) -> Any:
             f"got {show(value)}"
         )
     ((kind, args),) = value.items()
-    problem = None
     if kind not in DISTRIBUTIONS:
         problem = f"unknown distribution {excerpt(kind)}{suggest(str(kind), DISTRIBUTIONS)}"
     elif kind == "choice":
@@ -131,9 +127,7 @@ def _distribution(value: object) -> Any:
         problem = f"expected [low, high], got {show(args)}"
     else:
         bounds, problems = validate(tuple[Real, Real], args)
-        if problems:
-            reject([((kind, *p), m, r) for p, m, r in problems])
-        low, high = bounds
+        low, high = reject([((kind, *p), m, r) for p, m, r in problems]) if problems else bounds
         if not low < high:
             problem = f"low must be below high, got [{fmt(low)}, {fmt(high)}]"
         elif kind == "log_uniform" and low <= 0:
@@ -147,10 +141,7 @@ def _distribution(value: object) -> Any:
 
 Values = Annotated[tuple[Any, ...], PlainValidator(_values)]
 Distribution = Annotated[Any, PlainValidator(_distribution)]
-
-
-def _not_empty(group: dict) -> dict:
-    return group if group else fail("a zip group needs at least one axis")
+ZipGroup = Annotated[dict[str, Values], AfterValidator(lambda g: g or fail("a zip group needs at least one axis"))]
 
 
 @section
@@ -192,11 +183,11 @@ class SweepFile(Spec):
     )
     set: dict[str, Any] = key("key path: value, set in every case", {})
     grid: dict[str, Values] = key("key path: values (a list, or {from, to, num} / {from, to, step}), crossed", {})
-    zip: Items(Annotated[dict[str, Values], AfterValidator(_not_empty)]) = key("groups of axes that vary together", ())
+    zip: Items(ZipGroup) = key("groups of axes that vary together", ())
     random: RandomSpec = key("seeded draws", None)
     repeat: RepeatSpec = key("each case several times", None)
     metrics: Names(0, "metric paths (as in expect:)") = key("the columns of the printed table", ())
-    logs: Text(choices=LOG_POLICIES) = key("which cases keep their MCAP log", "failed")
+    logs: Text(choices=("none", "failed", "all")) = key("which cases keep their MCAP log", "failed")
     timeout: Positive = key("s of wall time per case (past it: timed_out)", None)
 
 
@@ -240,8 +231,7 @@ class SweepSpec:
             yield Parameters(tuple(pair for chunk in chunks for pair in chunk), repeat)
 
     def assignments(self, parameters: Parameters) -> list[tuple[KeyPath, Any, Location]]:
-        """The (key path, value, location) a case sets on the base scenario: ``set`` first, then
-        its axes, then the repeat's seed."""
+        """The (key path, value, location) a case sets: ``set`` first, then its axes, then the repeat's seed."""
         axes = {axis.key: axis for _, group in self.groups for axis in group}
         out = [(axis.path, axis.values[0], axis.location) for axis in self.fixed]
         out += [(axes[key].path, value, axes[key].location) for key, value in parameters.values]
@@ -265,97 +255,86 @@ def read_sweep(path: str | Path) -> SweepSpec:
     sweep, problems = validate(SweepFile, {k: v for k, v in data.items() if v is not None})
     for where, message, _ in problems:
         report.error(where, message)
-    spec = None if sweep is None else _Reader(report, source).read(sweep)
+    if sweep is None:
+        report.raise_if_errors()
+    name = source.stem if sweep.name is None else sweep.name
+    reason = folder_name_error(name)
+    if reason is not None and sweep.name is not None:
+        report.error(("name",), reason)
+    elif reason is not None:
+        report.error((), f"the sweep's name, the file's stem {excerpt(name)}, {reason}: give a name")
+    base = _base(report, source, sweep.base)
+    fixed = _axes(report, ("set",), {k: (v,) for k, v in sweep.set.items()})
+    grid = _axes(report, ("grid",), sweep.grid)
+    zipped = tuple(_axes(report, ("zip", i), group) for i, group in enumerate(sweep.zip))
+    for i, group in enumerate(zipped):
+        if len({len(axis.values) for axis in group}) > 1:
+            listed = ", ".join(f"{axis.key}: {len(axis.values)}" for axis in group)
+            message = "the axes of a zip group vary together and need the same length"
+            report.error(("zip", i), f"{message}, got {listed}")
+    random = ()
+    if sweep.random is not None:
+        rng = np.random.default_rng(sweep.random.seed)
+        draws = {key: tuple(draw(rng, sweep.random.samples)) for key, draw in sweep.random.keys.items()}
+        random = _axes(report, ("random", "keys"), draws)
+    repeat = None if sweep.repeat is None else (sweep.repeat.count, sweep.repeat.seed, report.where(("repeat",)))
+    seen: dict[str, str] = {}
+    for where, axes in (("set", fixed), ("grid", grid), ("random", random), *(("zip", g) for g in zipped)):
+        for axis in axes:
+            if axis.key in seen:
+                message = f"set twice in the sweep (also in {seen[axis.key]})"
+                report.problems.append(Problem(*axis.location, axis.key, message))
+            seen[axis.key] = where
+            if repeat is not None and axis.path == ("seed",):
+                report.error(("repeat",), f"repeat sets the scenario's seed, which {where} also sets")
     report.raise_if_errors()
-    assert spec is not None
+    assert base is not None  # else an error was reported
+    spec = SweepSpec(
+        name=name,
+        description=sweep.description,
+        source=source,
+        base=base,
+        fixed=fixed,
+        groups=(
+            *(("", (axis,)) for axis in grid),
+            *(("zip", g) for g in zipped),
+            *((("random", random),) if random else ()),
+        ),
+        repeat=repeat,
+        metrics=sweep.metrics,
+        metric_locations=tuple(report.where(("metrics", i)) for i in range(len(sweep.metrics))),
+        logs=sweep.logs,
+        timeout_s=sweep.timeout,
+    )
+    if spec.size == 0:
+        report.error((), "the sweep has 0 cases")
+    elif spec.size > MAX_CASES:
+        message = f"the sweep has {excerpt(spec.size)} cases, more than {MAX_CASES}: split it into smaller sweeps"
+        report.error((), message)
+    report.raise_if_errors()
     return spec
 
 
-class _Reader:
-    """From a valid :class:`SweepFile` to a :class:`SweepSpec`: its key paths, base file, axes drawn."""
+def _base(report: Report, source: Path, value: str) -> Path | None:
+    """The base scenario file (relative to the sweep file), or None (and its problem reported)."""
+    path = Path(value)
+    path = path if path.is_absolute() else source.parent / path
+    try:
+        files.check_file(path, "scenario")
+    except files.FileRefused as error:
+        missing = not os.path.lexists(path) if "\0" not in value else False
+        reason = f"no such scenario file: {shorten(str(path), 200)}" if missing else f"cannot read {error}"
+        report.error(("base",), reason)
+        return None
+    return path
 
-    def __init__(self, report: Report, source: Path) -> None:
-        self.report = report
-        self.source = source
 
-    def read(self, sweep: SweepFile) -> SweepSpec | None:
-        name = self.source.stem if sweep.name is None else sweep.name
-        reason = folder_name_error(name)
-        if reason is not None and sweep.name is not None:
-            self.report.error(("name",), reason)
-        elif reason is not None:
-            self.report.error((), f"the sweep's name, the file's stem {excerpt(name)}, {reason}: give a name")
-        base = self.base(sweep.base)
-        fixed = self.axes(("set",), {k: (v,) for k, v in sweep.set.items()})
-        grid = self.axes(("grid",), sweep.grid)
-        zipped = tuple(self.axes(("zip", i), group) for i, group in enumerate(sweep.zip))
-        for i, group in enumerate(zipped):
-            if len({len(axis.values) for axis in group}) > 1:
-                listed = ", ".join(f"{axis.key}: {len(axis.values)}" for axis in group)
-                message = "the axes of a zip group vary together and need the same length"
-                self.report.error(("zip", i), f"{message}, got {listed}")
-        random = ()
-        if sweep.random is not None:
-            rng = np.random.default_rng(sweep.random.seed)
-            draws = {key: tuple(draw(rng, sweep.random.samples)) for key, draw in sweep.random.keys.items()}
-            random = self.axes(("random", "keys"), draws)
-        repeat = (
-            None if sweep.repeat is None else (sweep.repeat.count, sweep.repeat.seed, self.report.where(("repeat",)))
-        )
-        seen: dict[str, str] = {}
-        for where, axes in (("set", fixed), ("grid", grid), ("random", random), *(("zip", g) for g in zipped)):
-            for axis in axes:
-                if axis.key in seen:
-                    message = f"set twice in the sweep (also in {seen[axis.key]})"
-                    self.report.add(Problem(axis.location[0], axis.location[1], axis.key, message))
-                seen[axis.key] = where
-                if repeat is not None and axis.path == ("seed",):
-                    self.report.error(("repeat",), f"repeat sets the scenario's seed, which {where} also sets")
-        if self.report.errors or base is None:
-            return None
-        spec = SweepSpec(
-            name=name,
-            description=sweep.description,
-            source=self.source,
-            base=base,
-            fixed=fixed,
-            groups=(
-                *(("", (axis,)) for axis in grid),
-                *(("zip", g) for g in zipped),
-                *((("random", random),) if random else ()),
-            ),
-            repeat=repeat,
-            metrics=sweep.metrics,
-            metric_locations=tuple(self.report.where(("metrics", i)) for i in range(len(sweep.metrics))),
-            logs=sweep.logs,
-            timeout_s=sweep.timeout,
-        )
-        if spec.size == 0:
-            self.report.error((), "the sweep has 0 cases")
-        elif spec.size > MAX_CASES:
-            message = f"the sweep has {excerpt(spec.size)} cases, more than {MAX_CASES}: split it into smaller sweeps"
-            self.report.error((), message)
-        return spec
-
-    def base(self, value: str) -> Path | None:
-        path = Path(value)
-        path = path if path.is_absolute() else self.source.parent / path
+def _axes(report: Report, where: KeyPath, values: dict[str, tuple[Any, ...]]) -> tuple[Axis, ...]:
+    """The axes of a mapping of key paths to values, each key path parsed (as --set parses it)."""
+    axes = []
+    for key_text, items in values.items():
         try:
-            files.check_file(path, "scenario")
-        except files.FileRefused as error:
-            missing = not os.path.lexists(path) if "\0" not in value else False
-            reason = f"no such scenario file: {shorten(str(path), 200)}" if missing else f"cannot read {error}"
-            self.report.error(("base",), reason)
-            return None
-        return path
-
-    def axes(self, where: KeyPath, values: dict[str, tuple[Any, ...]]) -> tuple[Axis, ...]:
-        """The axes of a mapping of key paths to values, each key path parsed (as --set parses it)."""
-
-        axes = []
-        for key_text, items in values.items():
-            try:
-                axes.append(Axis(key_text, parse_key_path(key_text), items, self.report.where((*where, key_text))))
-            except ScenarioError as error:
-                self.report.error((*where, key_text), error.problems[0].message)
-        return tuple(axes)
+            axes.append(Axis(key_text, parse_key_path(key_text), items, report.where((*where, key_text))))
+        except ScenarioError as error:
+            report.error((*where, key_text), error.problems[0].message)
+    return tuple(axes)
