@@ -182,6 +182,19 @@ def test_huge_values_are_excerpts(tmp_path: Path) -> None:
         load_scenario(path)
 
 
+def test_a_huge_integer_among_the_link_radii_is_an_error_not_a_traceback(tmp_path: Path) -> None:
+    huge = "1" + "0" * 400
+    for sign in ("", "-"):
+        with pytest.raises(ScenarioError) as info:
+            load_scenario(
+                SCENARIOS / "exp1_obstacle_free.yaml",
+                [f"robot.link_radii=[{sign}{huge}, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]"],
+            )
+        (problem,) = info.value.problems
+        got = "a negative integer" if sign else "an integer"
+        assert str(problem) == f"--set: robot.link_radii: number too large, got {got} of 401 digits (segment p1→p2)"
+
+
 def test_deep_nesting_and_alias_bombs_are_errors_not_crashes(tmp_path: Path) -> None:
     deep = tmp_path / "deep.yaml"
     deep.write_text(f"name: deep\nduration: 1\nrobot: {'[' * 5000}{']' * 5000}\n")

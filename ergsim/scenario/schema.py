@@ -7,6 +7,7 @@ A rule across the keys of one section is its ``rules`` method; what reads severa
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any
@@ -159,6 +160,8 @@ def _link_radii(value: object) -> str | np.ndarray:
         segment = f" (segment p{i + 1}→p{i + 2})"
         if isinstance(radius, bool) or not isinstance(radius, int | float):
             fail(f"expected a number, got {show(radius)}{segment}")
+        if isinstance(radius, int) and abs(radius) > sys.float_info.max:  # beyond a float: as keys' numbers say it
+            fail(f"number too large, got {show(radius)}{segment}")
         if not np.isfinite(float(radius)) or radius < 0.0:
             fail(f"must be >= 0, got {fmt(radius)}{segment}" if radius < 0 else f"must be finite{segment}")
     return frozen_array(value)
