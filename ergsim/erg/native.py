@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ergsim._compiled import native_module, unavailable_reason
 from ergsim.erg.constraints import Constraint, ObstacleConstraint
 from ergsim.erg.governor import Governor, GovernorStep
 from ergsim.errors import ParameterError
@@ -43,33 +44,8 @@ NATIVE_CONSTRAINT_KINDS = (
 #: The order of ``Kernel.tick``'s times, the keys of GovernorStep.compute_ms.
 TIME_PARTS = ("nf", "prediction", "margins", "dsm", "safeguard", "total")
 
-_module: Any = None
-_unavailable: str | None = None
-_loaded = False
 _told = False
 _fallback: str | None = None  # why the last auto resolution ran the Python kernel
-
-
-def native_module() -> Any:
-    """``ergsim._native``, or None if it is not built here (:func:`unavailable_reason` says why)."""
-    global _module, _unavailable, _loaded
-    if not _loaded:
-        _loaded = True
-        try:
-            import pinocchio  # noqa: F401  (loads the pin wheel's libraries, for an editable install)
-
-            from ergsim import _native
-
-            _module = _native
-        except ImportError as error:
-            _unavailable = f"the compiled kernel ergsim._native is not built ({error})"
-    return _module
-
-
-def unavailable_reason() -> str | None:
-    """Why the compiled kernel cannot be loaded, or None if it can."""
-    native_module()
-    return _unavailable
 
 
 class NativeUnsupported(Exception):

@@ -37,6 +37,7 @@ from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 from foxglove.messages import FrameTransforms, Log, LogLevel, SceneUpdate, Timestamp
 
 from ergsim import files
+from ergsim._compiled import native_module as compiled_module  # tests swap it for the Python path
 from ergsim.errors import ParameterError
 from ergsim.log import messages
 from ergsim.log.reader import LogError
@@ -847,17 +848,6 @@ class RunLog:
             self.close("interrupted", error="KeyboardInterrupt")
         else:
             self.close("failed", error=f"{type(exc).__name__}: {exc}")
-
-
-def compiled_module() -> Any | None:
-    """``ergsim._native`` (its PackedBlock and message encoders), or None where it is not built:
-    the log then writes every message through its Python path."""
-    try:
-        # deferred and optional: the compiled module is built by the install (import ergsim.log stays light)
-        from ergsim import _native
-    except ImportError:
-        return None
-    return _native
 
 
 def native_block(compiled: Any | None, layout: messages.PackedDoubles) -> Any | None:

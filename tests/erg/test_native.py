@@ -361,12 +361,13 @@ def test_without_the_compiled_kernel(monkeypatch, capsys, tmp_path) -> None:
     once on stderr; a scenario asking for native is bad input (exit 2, its file and key)."""
     from click.testing import CliRunner
 
+    from ergsim import _compiled
     from ergsim.cli import main
     from tests.paths import SCENARIOS
 
-    monkeypatch.setattr(native_erg, "_loaded", True)
-    monkeypatch.setattr(native_erg, "_module", None)
-    monkeypatch.setattr(native_erg, "_unavailable", "the compiled kernel ergsim._native is not built (test)")
+    monkeypatch.setattr(_compiled, "_loaded", True)
+    monkeypatch.setattr(_compiled, "_module", None)
+    monkeypatch.setattr(_compiled, "_unavailable", "the compiled kernel ergsim._native is not built (test)")
     monkeypatch.setattr(native_erg, "_told", False)
     assert native_erg.resolve_kernel("auto") == "python"
     assert native_erg.resolve_kernel("auto") == "python"
