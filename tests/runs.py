@@ -1,6 +1,8 @@
 """Short real scenarios shared by the run, command-line, plot and override tests: the paper's
-Exp. 3 wall next to a joint step."""
+Exp. 3 wall next to a joint step; and a command started as from a terminal."""
 
+import signal
+import subprocess
 from pathlib import Path
 
 from tests.paths import CONFIGS
@@ -47,3 +49,16 @@ def short_scenario(directory: Path, name: str = "short", expect_extra: str = "")
     )
     path.write_text(text + SHORT_EXPECT + expect_extra)
     return path
+
+
+def start_as_from_a_terminal(command: list) -> subprocess.Popen:
+    """``command`` started with its output piped (text) and SIGINT at its default, as from a
+    terminal: a suite started in the background (without job control) inherits SIGINT ignored,
+    Python keeps ignoring it in the children, and a test's Ctrl-C would be lost."""
+    return subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from ergsim.cli import main
 from ergsim.log import read_log
 from tests.paths import CONFIGS
-from tests.runs import short_scenario
+from tests.runs import short_scenario, start_as_from_a_terminal
 
 ERGSIM = Path(sys.executable).with_name("ergsim")
 
@@ -238,7 +238,7 @@ def test_ctrl_c_on_the_console_script_exits_130_with_finalised_outputs(tmp_path,
     out = tmp_path / "out"
     partial = out / "short" / "short.mcap.partial"
     command = [ERGSIM, "run", path, "-o", out, "--set", "duration=120", "--quiet"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = start_as_from_a_terminal(command)
     try:
         deadline = time.monotonic() + 120
         while not partial.exists():

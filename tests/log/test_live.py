@@ -20,7 +20,7 @@ import websockets
 
 from ergsim.log import SCHEMA_NAMES, read_log
 from ergsim.log.reader import message_class
-from tests.runs import short_scenario
+from tests.runs import short_scenario, start_as_from_a_terminal
 
 ERGSIM = Path(sys.executable).with_name("ergsim")
 SUBPROTOCOL = "foxglove.sdk.v1"
@@ -34,15 +34,7 @@ def start(tmp_path: Path, *options: str) -> tuple[subprocess.Popen, int]:
     """``ergsim run`` of the short scenario (5 s) with ``--live --port 0``; the port it prints."""
     command = [str(ERGSIM), "run", str(short_scenario(tmp_path)), "-o", str(tmp_path / "out"), "--quiet"]
     command += ["--set", "duration=5", "--live", "--port", "0", *options]
-    # as from a terminal: a suite started in the background (without job control) inherits SIGINT
-    # ignored, and a Ctrl-C sent before the run installs its handler would be lost
-    process = subprocess.Popen(
-        command,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
+    process = start_as_from_a_terminal(command)
     line = process.stdout.readline()
     found = re.search(r"ws://127\.0\.0\.1:(\d+) ", line)
     if found is None:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
 import threading
 import time
@@ -19,6 +18,7 @@ from ergsim.log import read_log
 from ergsim.summary import TIMING_COLUMNS
 from ergsim.sweep.results import read_rows
 from ergsim.sweep.runner import MACHINE_COLUMNS
+from tests.runs import start_as_from_a_terminal
 
 from .helpers import SIX_CASES, sweep_file
 
@@ -172,15 +172,7 @@ def test_sigterm_stops_a_parallel_sweep_and_its_workers(tmp_path: Path) -> None:
 def _stop_after_first_row(command: list, rows_file: Path, stop: int) -> tuple[int, str, str, list[int]]:
     """Run ``command`` until ``rows_file`` holds a row, then send it ``stop``; its exit code,
     output, and the processes it had started by then."""
-    # as from a terminal: a test suite started in the background (without job control) inherits
-    # SIGINT ignored, and Python keeps ignoring it in the children
-    process = subprocess.Popen(
-        command,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
+    process = start_as_from_a_terminal(command)
     try:
         deadline = time.monotonic() + 300
         while not (rows_file.exists() and rows_file.read_text().count("\n") >= 1):
